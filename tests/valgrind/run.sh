@@ -17,9 +17,12 @@ if ! command -v valgrind >/dev/null 2>&1; then
 fi
 
 # Build a test target and print its executable (cargo prints "Executable ... (path)").
+# The test executable of target $1. `--workspace` gives the feature set of `cargo test
+# --workspace` (what `cargo xtask test` builds just before): without it cargo resolves the root
+# package's features alone and rebuilds every test binary and its dependencies (about 3 min).
 executable() {
     local build_log bin
-    build_log=$(cargo test --release --test "$1" --no-run 2>&1) || {
+    build_log=$(cargo test --release --workspace --test "$1" --no-run 2>&1) || {
         echo "$build_log" >&2
         return 1
     }
