@@ -300,6 +300,10 @@
     <ScalarVariable name="T_aw" valueReference="35" causality="parameter" variability="fixed" initial="exact" description="Tracking time constant of the back-calculation anti-windup: z_i' = e_i + (u_lim,i - u_i) / (ki_i T_aw) on a limited axis (0: no anti-windup, the integrator runs freely)">
       <Real unit="s" start="0.05" min="0.0"/>
     </ScalarVariable>
+    <!-- the control law as an Integer, for importers without Enumeration support (libcosim) -->
+    <ScalarVariable name="mode_number" valueReference="36" causality="parameter" variability="fixed" initial="exact" description="Control law as the number of its ControllerMode item, for importers that cannot set Enumeration variables (libcosim ignores them): 0 = as mode says, 1 = pi_sfb_pio, 2 = lqr. A non-zero value that contradicts a non-default mode is an error at initialization">
+      <Integer start="0" min="0" max="2"/>
+    </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
@@ -316,10 +320,10 @@
       <Unknown index="16" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="7" dependencies="1 2 3 4 5 6 19 20 29 30 45 46 47 48 49 50 51 52 53 54 55 56 61 62 63 64 65 66 67 68"/>
-      <Unknown index="8" dependencies="1 2 3 4 5 6 19 20 29 30 45 46 47 48 49 50 51 52 53 54 55 56 61 62 63 64 65 66 67 68"/>
-      <Unknown index="9" dependencies="1 2 3 4 5 6 19 20 29 30 45 46 47 48 49 50 51 52 53 54 55 56 61 62 63 64 65 66 67 68"/>
-      <Unknown index="10" dependencies="1 2 3 4 5 6 19 20 29 30 45 46 47 48 49 50 51 52 53 54 55 56 61 62 63 64 65 66 67 68"/>
+      <Unknown index="7" dependencies="1 2 3 4 5 6 19 20 29 30 45 46 47 48 49 50 51 52 53 54 55 56 61 62 63 64 65 66 67 68 70"/>
+      <Unknown index="8" dependencies="1 2 3 4 5 6 19 20 29 30 45 46 47 48 49 50 51 52 53 54 55 56 61 62 63 64 65 66 67 68 70"/>
+      <Unknown index="9" dependencies="1 2 3 4 5 6 19 20 29 30 45 46 47 48 49 50 51 52 53 54 55 56 61 62 63 64 65 66 67 68 70"/>
+      <Unknown index="10" dependencies="1 2 3 4 5 6 19 20 29 30 45 46 47 48 49 50 51 52 53 54 55 56 61 62 63 64 65 66 67 68 70"/>
       <Unknown index="11" dependencies=""/>
       <Unknown index="12" dependencies=""/>
       <Unknown index="13" dependencies=""/>

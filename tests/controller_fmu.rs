@@ -154,14 +154,22 @@ fn defaults_load_and_initialize_without_warnings() {
     assert!(warnings.is_empty(), "{warnings:?}");
 }
 
-/// u = -K (x - [r; 0]) + u_ff(pitch) with the paper's printed K, the default of `K_lqr`.
+/// u = -K (x - [r; 0]) + u_ff(pitch) with the paper's printed K, the default of `K_lqr`; the
+/// law selected by the Enumeration `mode` or by the Integer `mode_number` (for importers
+/// without Enumerations, libcosim).
 #[test]
 fn lqr_output_is_the_closed_form_full_state_feedback() {
+    for selection in ["mode", "mode_number"] {
+        lqr_closed_form(selection);
+    }
+}
+
+fn lqr_closed_form(selection: &str) {
     let k = [[30.1, 1.1, 6.6, -0.2], [-0.05, 3.1, -1.5, 5.0]];
     let import = import(FMU);
-    let mut fmu = instantiate(&import, "ctrl_lqr");
+    let mut fmu = instantiate(&import, &format!("ctrl_lqr_{selection}"));
     fmu.enter_init(0.0, None).unwrap();
-    fmu.set_integer(&[vr(&import, "mode")], &[2]).unwrap();
+    fmu.set_integer(&[vr(&import, selection)], &[2]).unwrap();
     fmu.exit_init().unwrap();
     let mut rng = Lcg(42);
     let mut t = 0.0;
@@ -434,6 +442,26 @@ fn absurd_parameters_fail_cleanly() {
         messages(name)
             .iter()
             .any(|r| r.level == log::Level::Error && r.message.contains("too fast")),
+        "{:?}",
+        messages(name)
+    );
+
+    // mode and mode_number naming different laws: rejected, naming both; a mode_number that
+    // is no item's number is refused when set.
+    let name = "ctrl_mode_contradiction";
+    let mut fmu = instantiate(&import, name);
+    fmu.enter_init(0.0, None).unwrap();
+    assert!(
+        fmu.set_integer(&[vr(&import, "mode_number")], &[3])
+            .is_err()
+    );
+    fmu.set_integer(&[vr(&import, "mode"), vr(&import, "mode_number")], &[2, 1])
+        .unwrap();
+    assert!(matches!(fmu.exit_init(), Err(Fmi2Error::Error)));
+    assert!(
+        messages(name).iter().any(|r| r.level == log::Level::Error
+            && r.message
+                .contains("mode_number = 1 (pi_sfb_pio) contradicts mode = 2 (lqr)")),
         "{:?}",
         messages(name)
     );

@@ -283,10 +283,12 @@ impl Model for Controller {
                 );
             }
             None => {
-                return Err(ModelError(format!(
-                    "mode = {} is not an item of ControllerMode",
-                    self.values.integer[table::integer::MODE]
-                )));
+                let i = &self.values.integer;
+                return Err(ModelError(
+                    Mode::resolve(i[table::integer::MODE], i[table::integer::MODE_NUMBER])
+                        .err()
+                        .unwrap_or_default(),
+                ));
             }
         }
         Ok(warnings)

@@ -30,6 +30,46 @@ impl Mode {
             _ => None,
         }
     }
+
+    /// The active law from the `mode` Enumeration and the `mode_number` Integer (the same law
+    /// as the number of its item, for importers that cannot set Enumerations, such as
+    /// libcosim): `mode_number` = 0 follows `mode`; a non-zero `mode_number` selects its item,
+    /// and contradicting a `mode` set away from its default is an error (two importers, or a
+    /// user and a parameter set, disagreeing on the law must not be resolved silently).
+    pub fn resolve(mode: i32, mode_number: i32) -> Result<Mode, String> {
+        let from_mode = Mode::from_item(mode)
+            .ok_or_else(|| format!("mode = {mode} is not an item of ControllerMode"))?;
+        if mode_number == 0 {
+            return Ok(from_mode);
+        }
+        let from_number = Mode::from_item(mode_number).ok_or_else(|| {
+            format!("mode_number = {mode_number} is not 0 or the value of a ControllerMode item")
+        })?;
+        let variable = mode_variable();
+        let default = match variable.map(|v| v.start) {
+            Some(fmu_model::Start::Integer(m)) => m,
+            _ => controllermode::PI_SFB_PIO,
+        };
+        if mode != default && from_number != from_mode {
+            let name = |v: i32| {
+                variable
+                    .and_then(|var| var.enum_items.iter().find(|(_, iv)| *iv == v))
+                    .map_or("?", |(n, _)| *n)
+            };
+            return Err(format!(
+                "mode_number = {mode_number} ({}) contradicts mode = {mode} ({}): set one of \
+                 them (mode_number = 0 follows mode)",
+                name(mode_number),
+                name(mode)
+            ));
+        }
+        Ok(from_number)
+    }
+}
+
+/// The `mode` variable of the model description (its start value and item names).
+fn mode_variable() -> Option<&'static fmu_model::VariableInfo> {
+    crate::generated::heli_controller::INFO.variable_by_name("mode")
 }
 
 /// The output limit and its anti-windup (the `saturation`, `V_p_max`, `V_y_max`, `T_aw`
@@ -78,7 +118,8 @@ impl OutputLimit {
 /// Everything the controller's equations depend on besides its states and inputs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControllerParams {
-    /// `None` if `mode` holds a value that is not an item (never after validation).
+    /// The active law ([`Mode::resolve`] of `mode` and `mode_number`); `None` if they do not
+    /// make one (never after validation).
     pub mode: Option<Mode>,
     pub gravity_ff: bool,
     pub gains: PiSfbGains,
@@ -95,7 +136,7 @@ pub struct ControllerParams {
 impl ControllerParams {
     pub fn from_values(r: &[f64], i: &[i32], b: &[bool]) -> ControllerParams {
         ControllerParams {
-            mode: Mode::from_item(i[integer::MODE]),
+            mode: Mode::resolve(i[integer::MODE], i[integer::MODE_NUMBER]).ok(),
             gravity_ff: b[boolean::GRAVITY_FF],
             gains: PiSfbGains::from_values(r),
             b: gains::setpoint_weights_from_values(r),
@@ -107,5 +148,38 @@ impl ControllerParams {
             },
             nominal: HeliParams::from_storage(r, &NOMINAL),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PI: i32 = controllermode::PI_SFB_PIO;
+    const LQR: i32 = controllermode::LQR;
+
+    #[test]
+    fn mode_number_selects_the_law_and_a_contradiction_is_an_error() {
+        // mode_number = 0 follows mode
+        assert_eq!(Mode::resolve(PI, 0), Ok(Mode::PiSfbPio));
+        assert_eq!(Mode::resolve(LQR, 0), Ok(Mode::Lqr));
+        // a non-zero mode_number selects its item while mode keeps its default (pi_sfb_pio)
+        assert_eq!(Mode::resolve(PI, PI), Ok(Mode::PiSfbPio));
+        assert_eq!(Mode::resolve(PI, LQR), Ok(Mode::Lqr));
+        // both set, agreeing
+        assert_eq!(Mode::resolve(LQR, LQR), Ok(Mode::Lqr));
+        // both set, disagreeing: an error naming both items
+        let e = Mode::resolve(LQR, PI).unwrap_err();
+        assert!(
+            e.contains("mode_number = 1 (pi_sfb_pio) contradicts mode = 2 (lqr)"),
+            "{e}"
+        );
+        // values that are no item
+        assert!(
+            Mode::resolve(PI, 3)
+                .unwrap_err()
+                .contains("mode_number = 3")
+        );
+        assert!(Mode::resolve(7, 0).unwrap_err().contains("mode = 7"));
     }
 }
