@@ -57,7 +57,7 @@ pub fn dist() -> Result<Vec<PathBuf>> {
         eprintln!("xtask: wrote {}", out.display());
         written.push(out);
     }
-    if let Some(ssp) = ssp::write_dist()? {
+    for ssp in ssp::write_dist()? {
         eprintln!("xtask: wrote {}", ssp.display());
     }
     Ok(written)
@@ -75,7 +75,12 @@ pub fn run(cmd: &mut Command, what: &str) -> Result<()> {
 /// Every test: Rust (unit, integration through the fmi crate) and Python (fmpy, scipy oracles).
 /// Extra arguments go to `cargo test`.
 pub fn test(cargo_args: &[String]) -> Result<()> {
-    system::ensure(&[Need::Libclang, Need::Valgrind, Need::PythonVenv])?;
+    system::ensure(&[
+        Need::Libclang,
+        Need::Valgrind,
+        Need::PythonVenv,
+        Need::Libtbb,
+    ])?;
     dist()?;
     run(
         Command::new(paths::cargo())

@@ -1,9 +1,12 @@
-"""dist/heli_closed_loop.ssp (written by `cargo xtask dist`): structure, and fmpy runs it.
+"""dist/heli_closed_loop.ssp and dist/heli_closed_loop_io.ssp (written by `cargo xtask dist`):
+structure, parameter sets, and fmpy runs them. The other engines: test_hosts.py.
 
-Oracles: the SSP 1.0 XML schema (fmpy ships it and validates every SSD it reads); the FMUs in
-dist/ (the archive must embed exactly them); fmpy's own SSP master (``simulate_ssp``, a Jacobi
-scheme), compared with heli_cosim's Jacobi master step by step, and, in the limit h -> 0
-(Richardson extrapolation), with heli_cosim's Gauss-Seidel co-simulation of the same case.
+Oracles: the SSP 1.0 XML schemas (fmpy ships them and validates every SSD and SSV it reads); the
+FMUs in dist/ (the archives must embed exactly them); experiments/cases.toml read by heli_cosim
+(the parameter sets must say what it says); OMSimulator 3.0's SSD reader, whose rules are cited
+where they are checked; fmpy's own SSP master (``simulate_ssp``, a Jacobi scheme), compared with
+heli_cosim's Jacobi master step by step, and, in the limit h -> 0 (Richardson extrapolation), with
+heli_cosim's Gauss-Seidel co-simulation of the same case.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from typing import Any
 import numpy as np
 import pytest
 from fmpy.ssp.simulation import simulate_ssp
-from fmpy.ssp.ssd import read_ssd
+from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd, read_ssv
 
 from heli_cosim import cases
 from heli_cosim.cases import EXPERIMENTS, Disturbance
@@ -30,33 +33,51 @@ NS = {
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
 }
+NS["osp"] = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 MEASUREMENTS = ("pitch", "yaw", "pitch_rate", "yaw_rate")
+#: The archives: the portable one (connections between components only) and the one with the
+#: system's own inputs and outputs.
+VARIANTS = ("heli_closed_loop.ssp", "heli_closed_loop_io.ssp")
 
 
-@pytest.fixture(scope="module")
-def ssp(dist_dir: Path) -> Path:
-    path = dist_dir / "heli_closed_loop.ssp"
+def archive(dist_dir: Path, name: str) -> Path:
+    path = dist_dir / name
     if not path.is_file():
         pytest.fail(f"{path} is missing: run `cargo xtask dist` first", pytrace=False)
     return path
 
 
 @pytest.fixture(scope="module")
-def ssd_root(ssp: Path) -> Any:
-    with zipfile.ZipFile(ssp) as zf:
+def ssp(dist_dir: Path) -> Path:
+    return archive(dist_dir, VARIANTS[0])
+
+
+@pytest.fixture(scope="module")
+def ssp_io(dist_dir: Path) -> Path:
+    return archive(dist_dir, VARIANTS[1])
+
+
+def ssd_root(path: Path) -> Any:
+    with zipfile.ZipFile(path) as zf:
         return ElementTree.fromstring(zf.read("SystemStructure.ssd"))
 
 
-def test_archive_embeds_the_fmus_of_dist(ssp: Path, plant_fmu: Path, controller_fmu: Path) -> None:
-    with zipfile.ZipFile(ssp) as zf:
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_archive_embeds_the_fmus_of_dist_and_a_set_per_controller(
+    dist_dir: Path, variant: str, plant_fmu: Path, controller_fmu: Path
+) -> None:
+    with zipfile.ZipFile(archive(dist_dir, variant)) as zf:
         names = set(zf.namelist())
-        assert names == {"SystemStructure.ssd", "resources/heli_plant.fmu", "resources/heli_controller.fmu"}
+        sets = {f"resources/{c}.ssv" for c in EXPERIMENTS.controller_names}
+        assert names == {"SystemStructure.ssd", "resources/heli_plant.fmu", "resources/heli_controller.fmu"} | sets
         assert zf.read("resources/heli_plant.fmu") == plant_fmu.read_bytes()
         assert zf.read("resources/heli_controller.fmu") == controller_fmu.read_bytes()
 
 
-def test_ssd_is_valid_and_connects_the_loop(ssp: Path) -> None:
-    ssd = read_ssd(str(ssp), validate=True)  # raises if the SSD violates the SSP 1.0 schema
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_ssd_is_valid_and_connects_the_loop(dist_dir: Path, variant: str) -> None:
+    path = archive(dist_dir, variant)
+    ssd = read_ssd(str(path), validate=True)  # raises if the SSD (or a bound SSV) violates the schema
     assert ssd.version == "1.0"
     system = ssd.system
     components = {c.name: c for c in system.elements}
@@ -67,35 +88,115 @@ def test_ssd_is_valid_and_connects_the_loop(ssp: Path) -> None:
     links: set[tuple[str | None, str, str | None, str]] = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in system.connections}
     expected: set[tuple[str | None, str, str | None, str]] = {("plant", m, "controller", m) for m in MEASUREMENTS}
     expected |= {("controller", v, "plant", v) for v in ("V_p", "V_y")}
-    expected |= {(None, d, "plant", d) for d in ("d_p", "d_y")}
-    expected |= {("plant", y, None, y) for y in ("pitch", "yaw")}
-    expected |= {("controller", v, None, v) for v in ("V_p", "V_y")}
+    if variant.endswith("_io.ssp"):
+        expected |= {(None, d, "plant", d) for d in ("d_p", "d_y")}
+        expected |= {("plant", y, None, y) for y in ("pitch", "yaw")}
+        expected |= {("controller", v, None, v) for v in ("V_p", "V_y")}
+        assert {(c.name, c.kind) for c in system.connectors} == {
+            ("d_p", "input"), ("d_y", "input"), ("pitch", "output"), ("yaw", "output"), ("V_p", "output"), ("V_y", "output")
+        }
+    else:
+        # libcosim and Ecos refuse a connection without startElement or endElement
+        assert system.connectors == []
     assert links == expected
-    # every connector of a component is a variable of its FMU with the same causality
     for name, component in components.items():
-        unit = load_fmu(ssp.parent / Path(component.source).name)
+        unit = load_fmu(dist_dir / Path(component.source).name)
         for connector in component.connectors:
+            # every connector of a component is a variable of its FMU with the same causality
             assert unit.variables[connector.name].causality == connector.kind, (name, connector.name)
-    # the references: start values of the controller inputs, 1 rad
-    bindings = [p for b in system.parameterBindings for s in b.parameterValues for p in s.parameters]
-    assert {(p.name, p.type, float(p.value)) for p in bindings} == {
-        ("controller.pitch_ref", "Real", 1.0),
-        ("controller.yaw_ref", "Real", 1.0),
-    }
+            # every input is connected (fmpy wires an unconnected one to a stale source)
+            if connector.kind == "input":
+                assert any(c.endElement == name and c.endConnector == connector.name for c in system.connections), connector.name
+    # one binding, on the controller: the set of the first named controller (the nominal step)
+    assert system.parameterBindings == [] and components["plant"].parameterBindings == []
+    (binding,) = components["controller"].parameterBindings
+    assert binding.source == f"resources/{EXPERIMENTS.controller_names[0]}.ssv"
+    (bound,) = binding.parameterValues
+    assert bound.name == EXPERIMENTS.controller_names[0]
 
 
-def test_default_experiment_and_omsimulator_annotation(ssd_root: Any) -> None:
-    """The SSP's default experiment is that of experiments/cases.toml."""
-    experiment = ssd_root.find("ssd:DefaultExperiment", NS)
+@pytest.mark.parametrize("controller", EXPERIMENTS.controller_names)
+def test_parameter_sets_are_the_named_controllers_of_cases_toml(ssp: Path, controller_fmu: Path, controller: str) -> None:
+    """Each set: the nominal case's references, then the controller's start values; an
+    Enumeration item as the value of the item on `<name>_number` (libcosim cannot set
+    Enumerations and refuses ssv:Enumeration)."""
+    own = read_ssv(str(ssp), resource=f"resources/{controller}.ssv")  # schema-validated
+    assert own.name == controller
+    got = {p.name: (p.type, p.value) for p in own.parameters}
+    assert len(got) == len(own.parameters)
+    unit = load_fmu(controller_fmu)
+    reference = EXPERIMENTS.case("nominal").reference
+    expected: dict[str, tuple[str, str]] = {"pitch_ref": ("Real", repr(reference[0])), "yaw_ref": ("Real", repr(reference[1]))}
+    for name, value in EXPERIMENTS.controller(controller).start_values().items():
+        if isinstance(value, bool):
+            expected[name] = ("Boolean", "true" if value else "false")
+        elif isinstance(value, str):
+            expected[f"{name}_number"] = ("Integer", str(unit.item_value(name, value)))
+        else:
+            expected[name] = ("Real", repr(float(value)))
+    assert got == expected
+    for name, (kind, _) in got.items():
+        variable = unit.variables[name]
+        assert variable.type == kind and variable.causality in ("parameter", "input"), name
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_default_experiment_and_master_annotations(dist_dir: Path, variant: str) -> None:
+    """The default experiment is that of experiments/cases.toml; its step is in OMSimulator's
+    annotation of the system and in the Open Simulation Platform's of the DefaultExperiment
+    (libcosim's fixed-step algorithm)."""
+    root = ssd_root(archive(dist_dir, variant))
+    experiment = root.find("ssd:DefaultExperiment", NS)
     assert float(experiment.get("startTime")) == 0.0
     assert float(experiment.get("stopTime")) == EXPERIMENTS.t_stop
-    masters = ssd_root.findall(
+    masters = root.findall(
         "ssd:System/ssd:Annotations/ssc:Annotation[@type='org.openmodelica']"
         "/oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster",
         NS,
     )
     assert len(masters) == 1
     assert float(masters[0].get("stepSize")) == EXPERIMENTS.step
+    algorithms = experiment.findall(
+        "ssd:Annotations/ssc:Annotation[@type='com.opensimulationplatform']/osp:Algorithm/osp:FixedStepAlgorithm", NS
+    )
+    assert len(algorithms) == 1
+    assert float(algorithms[0].get("baseStepSize")) == EXPERIMENTS.step
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_nothing_omsimulator_reads_as_wrong_or_deprecated(dist_dir: Path, variant: str) -> None:
+    """OMSimulator 3.0 loads an SSP with "Wrong/deprecated content detected but successfully
+    loaded. Please re-export the SSP file" (``logWarning_deprecated``) when its reader meets:
+
+    - an SSD ``version`` "Draft20180219" (``Model::importFromSnapshot``, Model.cpp);
+    - a DefaultExperiment without an ``ssd:Annotations/ssc:Annotation`` (Model.cpp, the
+      ``default_experiment`` branch of ``Model::importFromSnapshot``: it looks for the first
+      ``ssc:Annotation`` and warns when there is none; this is what the SSP of before warned
+      for), or whose first ``org.openmodelica`` annotation has no ``oms:Annotations``;
+    - an ``ssd:Annotations`` of the system holding ``ssd:Annotation`` instead of
+      ``ssc:Annotation``, or an ``org.openmodelica`` annotation without ``oms:Annotations``
+      (``System::importFromSnapshot``, System.cpp; the same in ``Model::getSystemType``);
+    - an inline ParameterBinding holding ``ssv:ParameterSet`` directly instead of inside
+      ``ssd:ParameterValues`` (``Values::importFromSnapshot``, Values.cpp, and System.cpp).
+    """
+    root = ssd_root(archive(dist_dir, variant))
+    assert root.get("version") == "1.0"
+
+    def annotations_ok(annotations: Any) -> None:
+        first = annotations.find("ssc:Annotation", NS)
+        assert first is not None, "an ssd:Annotations without ssc:Annotation"
+        assert annotations.find("ssd:Annotation", NS) is None
+        if first.get("type") == "org.openmodelica":
+            assert first.find("oms:Annotations", NS) is not None
+
+    experiment = root.find("ssd:DefaultExperiment", NS)
+    default_annotations = experiment.find("ssd:Annotations", NS)
+    assert default_annotations is not None, "a DefaultExperiment without annotations"
+    annotations_ok(default_annotations)
+    for annotations in root.iter(f"{{{NS['ssd']}}}Annotations"):
+        annotations_ok(annotations)
+    for binding in root.iter(f"{{{NS['ssd']}}}ParameterBinding"):
+        assert binding.find("ssv:ParameterSet", NS) is None
 
 
 def test_fmpy_command_line_runs_the_ssp(ssp: Path, tmp_path: Path) -> None:
@@ -111,9 +212,14 @@ def test_fmpy_command_line_runs_the_ssp(ssp: Path, tmp_path: Path) -> None:
 
 def ssp_run(ssp: Path, h: float, t_stop: float, disturbance: Disturbance | None) -> Any:
     """fmpy's SSP master with the SSD's own parameter binding (fmpy does not apply bindings by
-    itself: they are handed to ``simulate_ssp``), the disturbance through the system inputs."""
+    itself: the set is handed to ``simulate_ssp``, with the names prefixed by the component),
+    the disturbance through the system inputs of the _io archive."""
     ssd = read_ssd(str(ssp))
-    (parameter_set,) = [s for b in ssd.system.parameterBindings for s in b.parameterValues]
+    (controller,) = [c for c in ssd.system.elements if c.name == "controller"]
+    (own,) = [s for b in controller.parameterBindings for s in b.parameterValues]
+    parameter_set = ParameterSet(name=own.name)
+    for p in own.parameters:
+        parameter_set.parameters.append(Parameter(name=f"controller.{p.name}", type=p.type, value=p.value))
     inputs = {}
     if disturbance is not None:
         def d_p(t: float) -> float:
@@ -126,17 +232,19 @@ def ssp_run(ssp: Path, h: float, t_stop: float, disturbance: Disturbance | None)
     return simulate_ssp(str(ssp), stop_time=t_stop, step_size=h, parameter_set=parameter_set, input=inputs)
 
 
-def test_fmpy_ssp_master_equals_our_jacobi_master(ssp: Path, plant_fmu: Path, controller_fmu: Path) -> None:
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_fmpy_ssp_master_equals_our_jacobi_master(dist_dir: Path, variant: str, plant_fmu: Path, controller_fmu: Path) -> None:
     """Same FMUs, same scheme: fmpy's row k holds the values after its step k (time t_k+1)."""
     h, t_stop = EXPERIMENTS.step, EXPERIMENTS.t_stop
-    result = ssp_run(ssp, h, t_stop, disturbance=None)
-    # The SSD binds the references to 1 rad (test_ssd_is_valid_and_connects_the_loop).
+    result = ssp_run(archive(dist_dir, variant), h, t_stop, disturbance=None)
+    # The SSD binds the references to 1 rad (test_parameter_sets_are_the_named_controllers_of_cases_toml).
     ours = simulate(plant_fmu, controller_fmu, Experiment(reference=lambda t: (1.0, 1.0), t_stop=t_stop, step=h), scheme="jacobi")
     n = len(ours.time) - 1
     assert len(result) >= n
+    system = "" if variant.endswith("_io.ssp") else "plant."  # the _io archive's system outputs
     for fmpy_name, our_name in (
-        ("pitch", "plant.pitch"),
-        ("yaw", "plant.yaw"),
+        (f"{system}pitch", "plant.pitch"),
+        (f"{system}yaw", "plant.yaw"),
         ("plant.pitch_rate", "plant.pitch_rate"),
         ("plant.V_p", "plant.V_p"),
         ("plant.V_y", "plant.V_y"),
@@ -146,7 +254,7 @@ def test_fmpy_ssp_master_equals_our_jacobi_master(ssp: Path, plant_fmu: Path, co
 
 @pytest.mark.parametrize("case_key", ["nominal", "disturbance"])
 def test_fmpy_ssp_result_matches_our_cosimulation_in_the_limit(
-    ssp: Path, plant_fmu: Path, controller_fmu: Path, case_key: str
+    ssp_io: Path, plant_fmu: Path, controller_fmu: Path, case_key: str
 ) -> None:
     """fmpy's Jacobi run of the SSP and our Gauss-Seidel run of the case differ by O(h) (about
     1e-2 rad at h = 1 ms); their Richardson extrapolations 2 y(h/2) - y(h) are each within 1e-4 rad
@@ -156,7 +264,7 @@ def test_fmpy_ssp_result_matches_our_cosimulation_in_the_limit(
     ssp_angles = []
     gs_angles = []
     for step in (h, h / 2):
-        result = ssp_run(ssp, step, t_stop, case.disturbance)
+        result = ssp_run(ssp_io, step, t_stop, case.disturbance)
         exp = cases.experiment(load_fmu(plant_fmu), case, "nonlinear", "pi_sfb_pio", step, t_stop)
         gs = simulate(plant_fmu, controller_fmu, exp)
         stride = int(round(h / step))
