@@ -17,6 +17,8 @@ pub enum Need {
     Valgrind,
     /// Python's venv module with ensurepip, for the project's .venv.
     PythonVenv,
+    /// oneTBB's runtime, which Ecos (the ecospy package) links against.
+    Libtbb,
 }
 
 impl Need {
@@ -26,6 +28,7 @@ impl Need {
             Need::Libclang => "libclang-dev",
             Need::Valgrind => "valgrind",
             Need::PythonVenv => "python3-venv",
+            Need::Libtbb => "libtbb12",
         }
     }
 
@@ -36,6 +39,7 @@ impl Need {
             }
             Need::Valgrind => "the memory check of the FMUs",
             Need::PythonVenv => "the project's Python environment (.venv)",
+            Need::Libtbb => "Ecos (ecospy) in the host tests",
         }
     }
 
@@ -47,6 +51,9 @@ impl Need {
                 Command::new(crate::python_env::base_python())
                     .args(["-c", "import venv, ensurepip"]),
             ),
+            Need::Libtbb => LIB_DIRS
+                .iter()
+                .any(|dir| has_file(Path::new(dir), |n| n.starts_with("libtbb.so.12"))),
         }
     }
 }
@@ -64,18 +71,18 @@ fn is_libclang(name: &str) -> bool {
         })
 }
 
+/// The library directories searched for system libraries.
+const LIB_DIRS: [&str; 5] = [
+    "/usr/lib",
+    "/usr/lib64",
+    "/usr/local/lib",
+    "/usr/lib/x86_64-linux-gnu",
+    "/usr/lib/aarch64-linux-gnu",
+];
+
 /// Is there a libclang where clang-sys looks for one?
 fn libclang_present() -> bool {
-    let mut dirs: Vec<std::path::PathBuf> = [
-        "/usr/lib",
-        "/usr/lib64",
-        "/usr/local/lib",
-        "/usr/lib/x86_64-linux-gnu",
-        "/usr/lib/aarch64-linux-gnu",
-    ]
-    .iter()
-    .map(Into::into)
-    .collect();
+    let mut dirs: Vec<std::path::PathBuf> = LIB_DIRS.iter().map(Into::into).collect();
     if let Some(dir) = std::env::var_os("LIBCLANG_PATH") {
         dirs.push(dir.into());
     }
@@ -210,18 +217,21 @@ mod tests {
 
     #[test]
     fn missing_packages_are_installed_as_root_or_named_with_the_command() {
-        let missing = [Need::Libclang, Need::Valgrind];
+        let missing = [Need::Libclang, Need::Valgrind, Need::Libtbb];
         match plan(&missing, true, true) {
             Plan::Install { packages, note } => {
-                assert_eq!(packages, ["libclang-dev", "valgrind"]);
-                assert!(note.contains("installing libclang-dev valgrind with apt-get"));
+                assert_eq!(packages, ["libclang-dev", "valgrind", "libtbb12"]);
+                assert!(note.contains("installing libclang-dev valgrind libtbb12 with apt-get"));
+                assert!(note.contains("Ecos"));
             }
             other => panic!("{other:?}"),
         }
         for (root, apt) in [(false, true), (true, false)] {
             match plan(&missing, root, apt) {
                 Plan::Fail(message) => {
-                    assert!(message.contains("sudo apt-get install -y libclang-dev valgrind"));
+                    assert!(
+                        message.contains("sudo apt-get install -y libclang-dev valgrind libtbb12")
+                    );
                     assert!(message.contains("bindgen"));
                 }
                 other => panic!("{other:?}"),

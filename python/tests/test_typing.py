@@ -12,7 +12,7 @@ from pathlib import Path
 
 def test_mypy_strict_is_clean(project_root: Path) -> None:
     python_dir = project_root / "python"
-    targets = [python_dir / name for name in ("heli_cosim", "scripts", "tests")]
+    targets = [python_dir / name for name in ("heli_cosim", "scripts", "tests", "examples/hosts")]
     run = subprocess.run(
         [
             sys.executable, "-m", "mypy", "--strict",

@@ -1,0 +1,51 @@
+"""heli_closed_loop.ssp in Ecos (``pip install ecospy``; needs Debian's ``libtbb12``).
+
+Ecos keeps the SSD's parameter sets by name and applies one when ``init`` is given its name:
+``pi_sfb_pio``, the set bound in the SSD (the nominal step). The disturbance is set on the plant
+inputs ``d_p``, ``d_y`` between two steps, at the onset: ecospy 0.7.2's timed scenario actions
+(``add_scenario(real_actions=...)``) never fire in these runs, and its scenario-file loader
+passes the wrong string to the library, so a scenario is not usable from Python there.
+
+Run: ``PYTHONPATH=python python python/examples/hosts/ecos_ssp.py dist/heli_closed_loop.ssp``
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ecospy.EcosSimulation import EcosSimulation
+
+import ssv
+
+
+def simulate(
+    ssp: Path,
+    parameter_set: str,
+    disturbance: tuple[float, tuple[float, float]] | None,
+    t_stop: float,
+    step: float,
+) -> dict[str, list[float]]:
+    """pitch and yaw (rad) at every communication point t = 0, h, ..., t_stop. ``disturbance``
+    is (onset in s, (d_p, d_y) in V)."""
+    out: dict[str, list[float]] = {"time": [], "pitch": [], "yaw": []}
+    with EcosSimulation(ssp_path=str(ssp), step_size=step) as sim:
+        sim.init(parameter_set=parameter_set)
+        onset = None if disturbance is None else round(disturbance[0] / step)
+        for k in range(round(t_stop / step) + 1):
+            if k > 0:
+                sim.step()
+            if disturbance is not None and k == onset:
+                sim.set_real("plant::d_p", disturbance[1][0])
+                sim.set_real("plant::d_y", disturbance[1][1])
+            out["time"].append(sim.get_time())
+            out["pitch"].append(sim.get_real("plant::pitch"))
+            out["yaw"].append(sim.get_real("plant::yaw"))
+        sim.terminate()
+    return out
+
+
+if __name__ == "__main__":
+    path = Path(sys.argv[1])
+    run = simulate(path, "pi_sfb_pio", ssv.paper_disturbance(), ssv.stop_time(path), ssv.default_step(path))
+    print(f"t = {run['time'][-1]:.3f} s: pitch {run['pitch'][-1]:.7f} rad, yaw {run['yaw'][-1]:.7f} rad")
