@@ -127,3 +127,20 @@ def test_omsimulator_example(dist_dir: Path) -> None:
         runs = {h: engine_run("omsimulator", ssp, "pi_sfb_pio", case_key, h) for h in (H, H / 2)}
         reference = {h: fmpy_run(dist_dir, "pi_sfb_pio", case_key, h) for h in (H, H / 2)}
         compare_first_order(f"omsimulator {case_key}", runs, reference)
+
+
+def test_the_snippets_of_docs_hosts_are_excerpts_of_the_examples(project_root: Path) -> None:
+    """docs/hosts.md shows the examples that the tests above run: each ```python block names its
+    file on its first line and is a contiguous run of that file's lines (up to indentation)."""
+    import re
+    import textwrap
+
+    text = (project_root / "docs" / "hosts.md").read_text()
+    blocks = re.findall(r"```python\n# (\S+)\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 6
+    for file, body in blocks:
+        lines = (project_root / file).read_text().split("\n")
+        wanted = textwrap.dedent(body).rstrip("\n")
+        n = wanted.count("\n") + 1
+        found = any(textwrap.dedent("\n".join(lines[i : i + n])) == wanted for i in range(len(lines)))
+        assert found, f"docs/hosts.md: a snippet is not in {file}:\n{wanted}"
