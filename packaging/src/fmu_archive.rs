@@ -1,5 +1,6 @@
-//! Writes one `.fmu`: a zip with `modelDescription.xml`, `binaries/<platform>/<id>.<ext>` and
-//! `documentation/index.html`, as section 2.3 of the FMI 2.0 standard lays it out.
+//! Writes one `.fmu`: a zip with `modelDescription.xml`, `model.png` (the icon),
+//! `binaries/<platform>/<id>.<ext>` and `documentation/index.html`, as section 2.3 of the FMI 2.0
+//! standard lays it out.
 
 use std::io::Write;
 use std::path::Path;
@@ -15,6 +16,8 @@ pub struct FmuContents<'a> {
     pub platform: &'a str,
     pub library_suffix: &'a str,
     pub documentation_html: &'a str,
+    /// `model.png`, if the model has an icon.
+    pub icon_png: Option<&'a [u8]>,
 }
 
 pub fn write(path: &Path, c: &FmuContents<'_>) -> Result<()> {
@@ -41,7 +44,8 @@ pub fn write(path: &Path, c: &FmuContents<'_>) -> Result<()> {
             c.documentation_html.as_bytes(),
         ),
     ];
-    for (name, bytes) in entries {
+    let icon = c.icon_png.map(|png| ("model.png".to_string(), png));
+    for (name, bytes) in entries.into_iter().chain(icon) {
         let opts = if name.starts_with("binaries/") {
             options.unix_permissions(0o755)
         } else {

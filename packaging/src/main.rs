@@ -7,6 +7,7 @@ mod cases_task;
 mod design_task;
 mod docs;
 mod fmu_archive;
+mod icon;
 mod paths;
 mod python_env;
 mod ssp;

@@ -6,7 +6,7 @@ use std::process::Command;
 use anyhow::{Context, Result, bail};
 
 use crate::system::{self, Need};
-use crate::{cargo_build, docs, fmu_archive, paths, python_env, ssp};
+use crate::{cargo_build, docs, fmu_archive, icon, paths, python_env, ssp};
 
 /// Build each model's library and package one FMU per model description.
 pub fn dist() -> Result<Vec<PathBuf>> {
@@ -42,6 +42,16 @@ pub fn dist() -> Result<Vec<PathBuf>> {
             .join(format!("{id}.html"));
         let fragment = std::fs::read_to_string(&fragment_path).unwrap_or_default();
         let html = docs::index_html(description, &fragment);
+        // The icon, from packaging/icons/<id>.svg when there is one.
+        let icon_path = paths::root()
+            .join("packaging/icons")
+            .join(format!("{id}.svg"));
+        let icon = match std::fs::read_to_string(&icon_path) {
+            Ok(svg) => Some(
+                icon::render(&svg).with_context(|| format!("rendering {}", icon_path.display()))?,
+            ),
+            Err(_) => None,
+        };
         let out = paths::dist().join(format!("{id}.fmu"));
         fmu_archive::write(
             &out,
@@ -52,6 +62,7 @@ pub fn dist() -> Result<Vec<PathBuf>> {
                 platform,
                 library_suffix: suffix,
                 documentation_html: &html,
+                icon_png: icon.as_deref(),
             },
         )?;
         eprintln!("xtask: wrote {}", out.display());
