@@ -19,16 +19,9 @@ from ecospy.EcosSimulation import EcosSimulation
 import ssv
 
 
-def simulate(
-    ssp: Path,
-    parameter_set: str,
-    disturbance: tuple[float, tuple[float, float]] | None,
-    t_stop: float,
-    step: float,
-) -> dict[str, list[float]]:
-    """pitch and yaw (rad) at every communication point t = 0, h, ..., t_stop. ``disturbance``
-    is (onset in s, (d_p, d_y) in V)."""
-    out: dict[str, list[float]] = {"time": [], "pitch": [], "yaw": []}
+def simulate(ssp: Path, parameter_set: str, disturbance: ssv.Disturbance, t_stop: float, step: float) -> ssv.Run:
+    """pitch and yaw (rad) at every communication point t = 0, h, ..., t_stop."""
+    out: ssv.Run = {"time": [], "pitch": [], "yaw": []}
     with EcosSimulation(ssp_path=str(ssp), step_size=step) as sim:
         sim.init(parameter_set=parameter_set)
         onset = None if disturbance is None else round(disturbance[0] / step)

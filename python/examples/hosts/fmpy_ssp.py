@@ -30,15 +30,8 @@ def controller_set(ssp: Path, name: str) -> Any:
     return prefixed
 
 
-def simulate(
-    ssp: Path,
-    parameter_set: str,
-    disturbance: tuple[float, tuple[float, float]] | None,
-    t_stop: float,
-    step: float,
-) -> dict[str, list[float]]:
-    """pitch and yaw (rad) after each communication step, t = h, 2 h, ..., t_stop.
-    ``disturbance`` is (onset in s, (d_p, d_y) in V)."""
+def simulate(ssp: Path, parameter_set: str, disturbance: ssv.Disturbance, t_stop: float, step: float) -> ssv.Run:
+    """pitch and yaw (rad) after each communication step, t = h, 2 h, ..., t_stop."""
     inputs: dict[str, Callable[[float], float]] = {}
     if disturbance is not None:
         onset, (d_p, d_y) = disturbance

@@ -24,16 +24,9 @@ import ssv
 NANO = 10**9  # libcosim counts time in ns
 
 
-def simulate(
-    ssp: Path,
-    parameter_set: str | None,
-    disturbance: tuple[float, tuple[float, float]] | None,
-    t_stop: float,
-    step: float | None = None,
-) -> dict[str, list[float]]:
-    """pitch and yaw (rad) at every communication point t = 0, h, ..., t_stop. ``parameter_set``
-    None keeps the bound set; ``disturbance`` is (onset in s, (d_p, d_y) in V); ``step`` None
-    keeps the SSD's step."""
+def simulate(ssp: Path, parameter_set: str | None, disturbance: ssv.Disturbance, t_stop: float, step: float | None = None) -> ssv.Run:
+    """pitch and yaw (rad) at every communication point t = 0, h, ..., t_stop; ``parameter_set``
+    None keeps the bound set, ``step`` None the SSD's step."""
     log_output_level(CosimLogLevel.ERROR)
     if step is None:
         execution = CosimExecution.from_ssp_file(str(ssp))
@@ -61,7 +54,7 @@ def simulate(
     execution.add_manipulator(manipulator)
     angles = [refs["plant"]["pitch"], refs["plant"]["yaw"]]
     onset = None if disturbance is None else round(disturbance[0] / h)
-    out: dict[str, list[float]] = {"time": [], "pitch": [], "yaw": []}
+    out: ssv.Run = {"time": [], "pitch": [], "yaw": []}
     for k in range(round(t_stop / h) + 1):
         if k > 0:
             assert execution.step(), "libcosim: step failed"

@@ -20,15 +20,8 @@ from OMSimulator import OMSimulator
 import ssv
 
 
-def simulate(
-    ssp: Path,
-    parameter_set: str | None,
-    disturbance: tuple[float, tuple[float, float]] | None,
-    t_stop: float,
-    step: float,
-) -> dict[str, list[float]]:
-    """pitch and yaw (rad) at every communication point t = 0, h, ..., t_stop. ``disturbance``
-    is (onset in s, (d_p, d_y) in V)."""
+def simulate(ssp: Path, parameter_set: str | None, disturbance: ssv.Disturbance, t_stop: float, step: float) -> ssv.Run:
+    """pitch and yaw (rad) at every communication point t = 0, h, ..., t_stop."""
     oms = OMSimulator()
     oms.setTempDirectory(tempfile.mkdtemp())
     model, status = oms.importFile(str(ssp))
@@ -42,7 +35,7 @@ def simulate(
         for name, kind, value in ssv.parameters(ssp, parameter_set):
             setters[kind](f"{root}.controller.{name}", value)
     oms.initialize(model)
-    out: dict[str, list[float]] = {"time": [], "pitch": [], "yaw": []}
+    out: ssv.Run = {"time": [], "pitch": [], "yaw": []}
     onset = None if disturbance is None else round(disturbance[0] / step)
     for k in range(round(t_stop / step) + 1):
         if k > 0:

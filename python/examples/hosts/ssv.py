@@ -14,6 +14,10 @@ from xml.etree import ElementTree
 SSV = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
 
 Value = float | int | bool
+#: The disturbance of a run: (onset in s, (d_p, d_y) in V), or None.
+Disturbance = tuple[float, tuple[float, float]] | None
+#: The result of a run: "time" (s), "pitch", "yaw" (rad) at the communication points.
+Run = dict[str, list[float]]
 
 
 def parameters(ssp: Path, set_name: str) -> list[tuple[str, str, Value]]:
