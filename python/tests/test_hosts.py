@@ -106,14 +106,15 @@ def test_libcosim_takes_the_ssds_step_and_bound_set(dist_dir: Path) -> None:
     assert abs(default["pitch"][-1] - 1.0) < 1e-3 and abs(default["yaw"][-1] - 1.0) < 1e-3
 
 
-def test_libcosim_runs_the_lqr_baseline_like_fmpy(dist_dir: Path) -> None:
-    """A libcosim user selects the LQR baseline with the SSP's parameter set `lqr` (its
+@pytest.mark.parametrize("engine", ["libcosim", "ecos"])
+def test_engine_runs_the_lqr_baseline_like_fmpy(dist_dir: Path, engine: str) -> None:
+    """A libcosim (or Ecos) user selects the LQR baseline with the SSP's parameter set `lqr` (its
     mode_number = 2: libcosim ignores the Enumeration `mode`); the run is fmpy's LQR run to
     first order, and not the default controller's."""
     ssp = ssp_file(dist_dir, "heli_closed_loop.ssp")
-    runs = {h: engine_run("libcosim", ssp, "lqr", "nominal", h) for h in (H, H / 2)}
+    runs = {h: engine_run(engine, ssp, "lqr", "nominal", h) for h in (H, H / 2)}
     reference = {h: fmpy_run(dist_dir, "lqr", "nominal", h) for h in (H, H / 2)}
-    compare_first_order("libcosim lqr", runs, reference)
+    compare_first_order(f"{engine} lqr", runs, reference)
     default = fmpy_run(dist_dir, "pi_sfb_pio", "nominal", H)
     assert float(np.max(np.abs(on_grid(runs[H], H) - on_grid(default, H)))) > 1e-2
 

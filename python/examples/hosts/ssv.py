@@ -67,3 +67,11 @@ def paper_disturbance() -> tuple[float, tuple[float, float]]:
     d = EXPERIMENTS.case("disturbance").disturbance
     assert d is not None
     return d.onset, d.value
+
+
+def bound_set(ssp: Path) -> str:
+    """The name of the parameter set the SSD binds to the controller (its file's stem)."""
+    with zipfile.ZipFile(ssp) as archive:
+        root = ElementTree.fromstring(archive.read("SystemStructure.ssd"))
+    (binding,) = root.iter("{http://ssp-standard.org/SSP1/SystemStructureDescription}ParameterBinding")
+    return Path(binding.get("source", "")).stem
