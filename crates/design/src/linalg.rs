@@ -1,7 +1,7 @@
 //! Small dense linear-algebra helpers the design tools share: eigenvalues that fail instead of
 //! looping, the continuous Lyapunov equation, the PBH rank test.
 
-use nalgebra::{Complex, DMatrix};
+use nalgebra::{Complex, DMatrix, DVector};
 
 use super::error::DesignError;
 
@@ -9,22 +9,34 @@ use super::error::DesignError;
 /// (Parlett-Reinsch, a diagonal similarity) leaves the eigenvalues unchanged and makes the QR
 /// iteration far more accurate on badly scaled matrices such as Hamiltonians.
 pub fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, DesignError> {
-    let n = m.nrows();
-    if n == 0 {
+    if m.nrows() == 0 {
         return Ok(Vec::new());
     }
+    Ok(balanced_schur(m)?.3)
+}
+
+/// The balanced real Schur form of `m`: (Z, T, d, eigenvalues) with D^-1 m D = Z T Z^T,
+/// D = diag(d), T quasi-upper-triangular, and the eigenvalues read from T (those of
+/// [`eigenvalues`]). `m` must not be empty.
+pub fn balanced_schur(m: &DMatrix<f64>) -> Result<SchurForm, DesignError> {
+    let n = m.nrows();
     if m.iter().any(|v| !v.is_finite()) {
         return Err(DesignError::NonFinite(
             "matrix passed to the eigenvalue solver",
         ));
     }
     let mut balanced = m.clone();
-    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut balanced);
+    let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut balanced);
     // The iteration limit turns a (rare) QR stall into an error instead of an endless loop.
     let schur = nalgebra::linalg::Schur::try_new(balanced, f64::EPSILON, 200 * n.max(4))
         .ok_or(DesignError::NoConvergence("the real Schur (QR) iteration"))?;
-    Ok(schur.complex_eigenvalues().iter().copied().collect())
+    let values = schur.complex_eigenvalues().iter().copied().collect();
+    let (z, t) = schur.unpack();
+    Ok((z, t, d, values))
 }
+
+/// (Z, T, balancing diagonal, eigenvalues) of [`balanced_schur`].
+pub type SchurForm = (DMatrix<f64>, DMatrix<f64>, DVector<f64>, Vec<Complex<f64>>);
 
 /// Largest real part of the eigenvalues.
 pub fn spectral_abscissa(m: &DMatrix<f64>) -> Result<f64, DesignError> {

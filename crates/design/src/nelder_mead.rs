@@ -61,6 +61,21 @@ fn affine(a: &[f64], ca: f64, b: &[f64], cb: f64) -> Vec<f64> {
 
 /// One fminsearch run from `x0`.
 pub fn minimise<F: FnMut(&[f64]) -> f64>(mut f: F, x0: &[f64], opts: &Options) -> Minimum {
+    minimise_bounded(|x, _| f(x), x0, opts)
+}
+
+/// [`minimise`] of an objective that may stop early: `f(x, bound)` returns f(x) exactly when
+/// f(x) < bound, and otherwise any value v with bound <= v <= f(x). Nelder-Mead asks with a
+/// finite bound only where its next step depends on nothing but the comparison with the
+/// bound (the reflection against the worst vertex, the expansion against the reflection, the
+/// contractions against the reflection or the worst vertex), and stores only values below
+/// their bound, so every decision, vertex and count is the one `minimise` makes with the exact
+/// values.
+pub fn minimise_bounded<F: FnMut(&[f64], f64) -> f64>(
+    mut f: F,
+    x0: &[f64],
+    opts: &Options,
+) -> Minimum {
     const RHO: f64 = 1.0;
     const CHI: f64 = 2.0;
     const PSI: f64 = 0.5;
@@ -69,7 +84,7 @@ pub fn minimise<F: FnMut(&[f64]) -> f64>(mut f: F, x0: &[f64], opts: &Options) -
     const ZERO_TERM_DELTA: f64 = 0.00025;
     let n = x0.len();
     let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n + 1);
-    simplex.push((x0.to_vec(), f(x0)));
+    simplex.push((x0.to_vec(), f(x0, f64::INFINITY)));
     for j in 0..n {
         let mut y = x0.to_vec();
         y[j] = if y[j] != 0.0 {
@@ -77,7 +92,7 @@ pub fn minimise<F: FnMut(&[f64]) -> f64>(mut f: F, x0: &[f64], opts: &Options) -
         } else {
             ZERO_TERM_DELTA
         };
-        let fy = f(&y);
+        let fy = f(&y, f64::INFINITY);
         simplex.push((y, fy));
     }
     // NaN sorts last: a failed evaluation is the worst possible vertex.
@@ -120,19 +135,21 @@ pub fn minimise<F: FnMut(&[f64]) -> f64>(mut f: F, x0: &[f64], opts: &Options) -
         let worst = simplex[n].0.clone();
         let f_worst = simplex[n].1;
         let xr = affine(&centroid, 1.0 + RHO, &worst, -RHO);
-        let fxr = f(&xr);
+        // Only `fxr < f_worst` matters when it is not below the worst vertex.
+        let fxr = f(&xr, f_worst);
         evaluations += 1;
         let mut shrink = false;
         if fxr < simplex[0].1 {
             let xe = affine(&centroid, 1.0 + RHO * CHI, &worst, -RHO * CHI);
-            let fxe = f(&xe);
+            let fxe = f(&xe, fxr);
             evaluations += 1;
             simplex[n] = if fxe < fxr { (xe, fxe) } else { (xr, fxr) };
         } else if fxr < simplex[n - 1].1 {
             simplex[n] = (xr, fxr);
         } else if fxr < f_worst {
             let xc = affine(&centroid, 1.0 + PSI * RHO, &worst, -PSI * RHO);
-            let fxc = f(&xc);
+            // Accepted when fxc <= fxr: the bound is the next number above fxr.
+            let fxc = f(&xc, fxr.next_up());
             evaluations += 1;
             if fxc <= fxr {
                 simplex[n] = (xc, fxc);
@@ -141,7 +158,7 @@ pub fn minimise<F: FnMut(&[f64]) -> f64>(mut f: F, x0: &[f64], opts: &Options) -
             }
         } else {
             let xcc = affine(&centroid, 1.0 - PSI, &worst, PSI);
-            let fxcc = f(&xcc);
+            let fxcc = f(&xcc, f_worst);
             evaluations += 1;
             if fxcc < f_worst {
                 simplex[n] = (xcc, fxcc);
@@ -153,7 +170,7 @@ pub fn minimise<F: FnMut(&[f64]) -> f64>(mut f: F, x0: &[f64], opts: &Options) -
             let best = simplex[0].0.clone();
             for v in simplex[1..].iter_mut() {
                 let x = affine(&best, 1.0 - SIGMA, &v.0, SIGMA);
-                let fx = f(&x);
+                let fx = f(&x, f64::INFINITY);
                 *v = (x, fx);
             }
             evaluations += n;
@@ -180,9 +197,19 @@ pub fn minimise_with_restarts<F: FnMut(&[f64]) -> f64>(
     opts: &Options,
     max_restarts: usize,
 ) -> Minimum {
-    let mut best = minimise(&mut f, x0, opts);
+    minimise_bounded_with_restarts(|x, _| f(x), x0, opts, max_restarts)
+}
+
+/// [`minimise_with_restarts`] of an objective that may stop early (see [`minimise_bounded`]).
+pub fn minimise_bounded_with_restarts<F: FnMut(&[f64], f64) -> f64>(
+    mut f: F,
+    x0: &[f64],
+    opts: &Options,
+    max_restarts: usize,
+) -> Minimum {
+    let mut best = minimise_bounded(&mut f, x0, opts);
     for _ in 0..max_restarts {
-        let next = minimise(&mut f, &best.x, opts);
+        let next = minimise_bounded(&mut f, &best.x, opts);
         let improved = next.value < best.value - opts.tol_fun;
         let (evaluations, iterations, runs) = (
             best.evaluations + next.evaluations,

@@ -29,7 +29,7 @@ use nalgebra::{Complex, DMatrix, DVector, Matrix2, Matrix2x4, Matrix4x2, Vector2
 use super::care::{lqi, lqr_with_decay};
 use super::closed_loop::{dynamic_model, pi_sfb_pio};
 use super::error::DesignError;
-use super::hinf::hinf_norm_with_poles;
+use super::hinf::{HinfBound, HinfSolver, hinf_norm_with_poles};
 use super::linalg;
 use super::nelder_mead::{self, Minimum, Options};
 
@@ -78,7 +78,8 @@ impl TuningProblem {
         }
     }
 
-    /// J, its peak frequency and the closed-loop poles; an error when the loop is unstable.
+    /// J, its peak frequency and the closed-loop poles; an error when the loop is unstable
+    /// (the values of [`TuningProblem::objective`]).
     pub fn evaluate(&self, g: &PiSfbGains) -> Result<Evaluation, DesignError> {
         let cl = pi_sfb_pio(&self.model, g)?;
         let poles = cl.poles()?;
@@ -95,7 +96,9 @@ impl TuningProblem {
         })
     }
 
-    /// The penalised objective of the gain vector `v` (layout of [`PiSfbGains::to_vector`]).
+    /// The penalised objective of the gain vector `v` (layout of [`PiSfbGains::to_vector`]),
+    /// with the level-set iteration the documented tuning follows bit for bit
+    /// ([`hinf_norm_with_poles`]); [`TuningProblem::evaluator`] is the fast one.
     pub fn objective(&self, v: &[f64]) -> f64 {
         let Ok(v) = <&[f64; N_PI_SFB_GAINS]>::try_from(v) else {
             return f64::INFINITY;
@@ -118,6 +121,78 @@ impl TuningProblem {
             Ok(h) => h.value,
             Err(_) => 10.0 * PENALTY,
         }
+    }
+
+    /// The objective with a reusable workspace and the warm start of the searches.
+    pub fn evaluator(&self) -> Evaluator<'_> {
+        Evaluator {
+            problem: self,
+            solver: HinfSolver::new(),
+            hint: None,
+            full: 0,
+            stopped_early: 0,
+        }
+    }
+}
+
+/// The fast objective of a [`TuningProblem`] for a search: the same penalised J, with
+/// [`HinfSolver`] (J to about 1e-12 instead of 2 HINF_TOL), one H-infinity workspace for every
+/// evaluation, the level set of each evaluation warm-started at the peak frequency of the
+/// previous one (neighbouring points of a search have nearby peaks), and an early stop when
+/// the caller only needs to know that the value is at least a bound
+/// ([`nelder_mead::minimise_bounded`]).
+pub struct Evaluator<'a> {
+    problem: &'a TuningProblem,
+    solver: HinfSolver,
+    hint: Option<f64>,
+    /// Evaluations that computed J, and those stopped by the bound.
+    pub full: usize,
+    pub stopped_early: usize,
+}
+
+impl Evaluator<'_> {
+    /// The penalised objective of `v` when it is below `bound`; otherwise a value >= `bound`
+    /// that is at most the objective (a lower bound of J, or the penalty).
+    pub fn value(&mut self, v: &[f64], bound: f64) -> f64 {
+        let Ok(v) = <&[f64; N_PI_SFB_GAINS]>::try_from(v) else {
+            return f64::INFINITY;
+        };
+        let Ok(cl) = pi_sfb_pio(&self.problem.model, &PiSfbGains::from_vector(v)) else {
+            return f64::INFINITY;
+        };
+        let (p, m) = (P, M);
+        let Ok(t_wu) = cl.channel(p, m, p, m) else {
+            return 10.0 * PENALTY;
+        };
+        let Ok(poles) = self.solver.load(&t_wu) else {
+            return 10.0 * PENALTY;
+        };
+        let abscissa = poles.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
+        if abscissa > self.problem.pole_bound {
+            return PENALTY + PENALTY * (abscissa - self.problem.pole_bound);
+        }
+        match self.solver.norm(HINF_TOL, self.hint, bound) {
+            Ok(r) => {
+                match r {
+                    HinfBound::Norm(_) => self.full += 1,
+                    HinfBound::AtLeast(_) => self.stopped_early += 1,
+                }
+                let h = r.value();
+                self.hint = Some(h.peak_frequency);
+                h.value
+            }
+            Err(_) => 10.0 * PENALTY,
+        }
+    }
+
+    /// The peak frequency of the last evaluation that reached the norm (or its lower bound).
+    pub fn peak_frequency(&self) -> f64 {
+        self.hint.unwrap_or(f64::NAN)
+    }
+
+    /// Gains evaluated and Hamiltonian eigenvalue problems solved so far.
+    pub fn work(&self) -> (usize, usize) {
+        (self.solver.gain_count, self.solver.hamiltonian_count)
     }
 }
 

@@ -2,16 +2,18 @@
 //! Python. Both run one Nelder-Mead run (fminsearch defaults: 4800 evaluations at most, TolX =
 //! TolFun = 1e-4, fminsearch's initial simplex) from the same starting gains on the same
 //! objective (||T_wu||_inf with the pole penalty): Rust with this crate's Nelder-Mead and
-//! Bruinsma-Steinbuch H-infinity norm, Python (`heli_cosim.design_oracle bench`) with scipy's
-//! Nelder-Mead and slycot's `ab13dd`. The runs may take different paths (the two Nelder-Mead
-//! codes break ties differently), so the figure compared is evaluations per second.
+//! Bruinsma-Steinbuch H-infinity norm (warm-started, stopping early where Nelder-Mead only
+//! compares; see `heli_design::tuning::Evaluator`), Python (`heli_cosim.design_oracle bench`)
+//! with scipy's Nelder-Mead and slycot's `ab13dd`. The runs take different paths (see
+//! docs/design.md, "Why Rust and scipy end at different J"), so the figure compared is
+//! evaluations per second; the Python runs first, then the Rust, in the same process tree.
 
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use heli_design::nelder_mead::{Options, minimise};
+use heli_design::nelder_mead::{Options, minimise_bounded};
 use heli_design::tuning::{TuningProblem, initial_guess};
 use heli_models::params::HeliParams;
 
@@ -36,14 +38,6 @@ pub fn run(python: Option<PathBuf>) -> Result<()> {
     let problem = TuningProblem::new(&HeliParams::PAPER);
     let x0 = initial_guess(&problem)?.to_vector();
     let opts = Options::fminsearch(x0.len());
-    let t0 = Instant::now();
-    let r = minimise(|v| problem.objective(v), &x0, &opts);
-    let rust_s = t0.elapsed().as_secs_f64();
-    let rust_rate = r.evaluations as f64 / rust_s;
-    println!(
-        "rust:   {} evaluations in {rust_s:.3} s = {rust_rate:.0} evaluations/s (J = {:.6})",
-        r.evaluations, r.value
-    );
     let x0_text: Vec<String> = x0.iter().map(|v| format!("{v:?}")).collect();
     let out = Command::new(&python)
         .current_dir(&root)
@@ -71,6 +65,33 @@ pub fn run(python: Option<PathBuf>) -> Result<()> {
     };
     let (evals, secs): (f64, f64) = (evals.parse()?, secs.parse()?);
     let py_rate = evals / secs;
+    // The Rust run is short: repeat it (the same deterministic search) for at least a second
+    // and take the mean rate (the Python figure is one run).
+    let mut total = 0.0;
+    let mut repetitions = 0;
+    let (mut r, mut work) = (None, (0, 0, 0, 0));
+    while total < 1.0 || repetitions < 3 {
+        let mut ev = problem.evaluator();
+        let t0 = Instant::now();
+        let m = minimise_bounded(|v, bound| ev.value(v, bound), &x0, &opts);
+        let s = t0.elapsed().as_secs_f64();
+        total += s;
+        repetitions += 1;
+        let (gains, hamiltonians) = ev.work();
+        work = (ev.full, ev.stopped_early, gains, hamiltonians);
+        r = Some(m);
+    }
+    let r = r.expect("at least one repetition");
+    let rust_s = total / repetitions as f64;
+    let rust_rate = r.evaluations as f64 / rust_s;
+    println!(
+        "rust:   {} evaluations in {rust_s:.3} s = {rust_rate:.0} evaluations/s (J = {:.6}; mean of {repetitions} runs)",
+        r.evaluations, r.value
+    );
+    println!(
+        "        {} norms computed, {} stopped early at the Nelder-Mead bound, the rest penalised; {} gains, {} Hamiltonian eigenvalue problems",
+        work.0, work.1, work.2, work.3
+    );
     println!(
         "python: {evals} evaluations in {secs:.3} s = {py_rate:.0} evaluations/s (J = {j}; scipy Nelder-Mead + slycot ab13dd)"
     );

@@ -12,7 +12,13 @@
 //! lqiloop n m p  A B C K            -> ok  N NI NO  A_cl B_cl C_cl D_cl
 //! tune restarts                     -> ok  J  gains (24: K1, kp, ki, Lp, Li row by row)
 //! initial                           -> ok  J  gains (24)  (the documented initial guess)
+//! hamiltonian n  H (2n x 2n)        -> ok  n eigenvalues (re im), Re >= 0, each one of +-lambda
+//! path every                        -> ok  K  then K times: J  peak_frequency  gains (24)
 //! ```
+//!
+//! `path` runs the first fminsearch run of the tuning (the one `--bench` times) and reports
+//! every `every`-th evaluation that computed J in full (not stopped early, not penalised), in
+//! the order of the search.
 //!
 //! A failure prints `error <Variant>: <message>`. Numbers are printed in Rust's shortest
 //! round-trip form. The controller's loops (`pisfb`, `lqrloop`) are those of the controller
@@ -23,7 +29,8 @@ use std::io::{BufWriter, Read, Write};
 use anyhow::{Context, Result, bail};
 use heli_design::care::{lqi, solve_care};
 use heli_design::closed_loop::{self, lqi_loop};
-use heli_design::hinf::{DEFAULT_REL_TOL, hinf_norm};
+use heli_design::hinf::{DEFAULT_REL_TOL, hamiltonian_eigenvalues, hinf_norm};
+use heli_design::nelder_mead::{Options, minimise_bounded};
 use heli_design::tuning::{TuningProblem, initial_guess, tune};
 use heli_design::{DesignError, StateSpace};
 use heli_models::controller::PiSfbGains;
@@ -170,6 +177,46 @@ fn one_command<I: Iterator<Item = String>>(
                     out.push(format!("{j:?}"));
                     out.extend(g.to_vector().iter().map(|v| format!("{v:?}")));
                 })
+        }
+        "hamiltonian" => {
+            let n = t.usize()?;
+            let h = t.matrix(2 * n, 2 * n)?;
+            hamiltonian_eigenvalues(&h).map(|l| {
+                for z in l {
+                    out.extend([format!("{:?}", z.re), format!("{:?}", z.im)]);
+                }
+            })
+        }
+        "path" => {
+            let every = t.usize()?.max(1);
+            let problem = TuningProblem::new(&HeliParams::PAPER);
+            initial_guess(&problem).map(|g0| {
+                let x0 = g0.to_vector();
+                let mut ev = problem.evaluator();
+                let mut points: Vec<String> = Vec::new();
+                let mut count = 0;
+                let mut full = 0;
+                minimise_bounded(
+                    |v, bound| {
+                        let before = ev.full;
+                        let f = ev.value(v, bound);
+                        if ev.full > before {
+                            if full % every == 0 {
+                                count += 1;
+                                points.push(format!("{f:?}"));
+                                points.push(format!("{:?}", ev.peak_frequency()));
+                                points.extend(v.iter().map(|x| format!("{x:?}")));
+                            }
+                            full += 1;
+                        }
+                        f
+                    },
+                    &x0,
+                    &Options::fminsearch(x0.len()),
+                );
+                out.push(count.to_string());
+                out.append(&mut points);
+            })
         }
         other => bail!("unknown probe command {other:?}"),
     };
