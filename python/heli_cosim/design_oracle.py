@@ -185,17 +185,19 @@ def fminsearch_simplex(x0: Array) -> Array:
     return np.array(vertices)
 
 
-def bench(x0: Array) -> tuple[int, float, float]:
-    """One Nelder-Mead run with fminsearch's defaults: (evaluations, seconds, best value)."""
+def bench(x0: Array) -> tuple[int, float, float, float]:
+    """One Nelder-Mead run with fminsearch's defaults: (evaluations, seconds, best value, CPU
+    seconds of the process)."""
     plant = heli_matrices()
     n = x0.size
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     res = scipy.optimize.minimize(
         objective, x0, args=(plant,), method="Nelder-Mead",
         options={"maxfev": 200 * n, "maxiter": 200 * n, "xatol": 1e-4, "fatol": 1e-4,
                  "initial_simplex": fminsearch_simplex(x0), "adaptive": False},
     )
-    return int(res.nfev), time.perf_counter() - start, float(res.fun)
+    return (int(res.nfev), time.perf_counter() - start, float(res.fun),
+            time.process_time() - cpu)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -205,8 +207,8 @@ def main(argv: list[str] | None = None) -> None:
     b.add_argument("--x0", required=True, help="the 24 starting gains, comma separated")
     args = parser.parse_args(argv)
     x0 = np.array([float(s) for s in args.x0.split(",")])
-    evals, secs, best = bench(x0)
-    print(f"evaluations {evals} seconds {secs:.6f} J {best:.6f}")
+    evals, secs, best, cpu = bench(x0)
+    print(f"evaluations {evals} seconds {secs:.6f} J {best:.6f} cpu {cpu:.6f}")
 
 
 if __name__ == "__main__":

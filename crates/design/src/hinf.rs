@@ -76,7 +76,10 @@ impl HinfBound {
 }
 
 /// Relative step (in log w) below which the polishing of a peak stops.
-const POLISH_MIN_STEP: f64 = 1e-6;
+const POLISH_MIN_STEP: f64 = 1e-7;
+/// The polishing stops when the parabola through the last three gains rises less than this
+/// (relative) above the best one.
+const POLISH_REL_RISE: f64 = 1e-15;
 /// First relative step of the polishing.
 const POLISH_FIRST_STEP: f64 = 0.02;
 /// At most this many polishing rounds (three gains each) per peak.
@@ -275,14 +278,16 @@ impl HinfSolver {
             return Ok(HinfBound::AtLeast(best));
         }
         self.consider(0.0, &mut best)?;
-        for k in 0..self.poles.len() {
-            let l = self.poles[k];
-            if l.im >= 0.0 {
-                self.consider(l.norm(), &mut best)?;
-            }
-        }
         if let Some(w) = hint.filter(|w| w.is_finite() && *w > 0.0) {
+            // A neighbour's peak replaces the pole magnitudes as the first guess.
             self.consider(w, &mut best)?;
+        } else {
+            for k in 0..self.poles.len() {
+                let l = self.poles[k];
+                if l.im >= 0.0 {
+                    self.consider(l.norm(), &mut best)?;
+                }
+            }
         }
         if rejected(&best) {
             return Ok(HinfBound::AtLeast(best));
@@ -345,7 +350,7 @@ impl HinfSolver {
     }
 
     /// Climbs from `best` to the local peak by parabolic steps in log w (three gains a round,
-    /// the step shrinking tenfold a round until POLISH_MIN_STEP).
+    /// the step shrinking tenfold a round until the parabola's rise is below rounding).
     fn polish(&mut self, best: &mut HinfNorm, reject_at: f64) -> Result<(), DesignError> {
         let w0 = best.peak_frequency;
         if !(w0.is_finite() && w0 > 0.0) {
@@ -383,9 +388,13 @@ impl HinfSolver {
                 break;
             }
             let delta = 0.5 * h * (gl - gr) / curvature;
-            if delta != 0.0 {
-                self.consider(w * delta.exp(), best)?;
+            // The parabola's rise from the centre to its vertex: below rounding, the centre is
+            // the peak.
+            let rise = 0.25 * (gr - gl) * delta / h;
+            if rise <= POLISH_REL_RISE * g {
+                break;
             }
+            self.consider(w * delta.exp(), best)?;
             h *= 0.1;
         }
         Ok(())

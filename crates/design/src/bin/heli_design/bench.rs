@@ -20,6 +20,20 @@ use heli_models::params::HeliParams;
 /// The project root, where the Python package lives (`python/`).
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 
+/// CPU seconds used by this process (all threads), from the kernel's accounting.
+fn cpu_seconds() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+}
+
 pub fn run(python: Option<PathBuf>) -> Result<()> {
     let root = PathBuf::from(ROOT);
     let python = match python {
@@ -60,21 +74,26 @@ pub fn run(python: Option<PathBuf>) -> Result<()> {
         .unwrap_or("")
         .split_whitespace()
         .collect();
-    let (Some(evals), Some(secs), Some(j)) = (fields.get(1), fields.get(3), fields.get(5)) else {
+    let (Some(evals), Some(secs), Some(j), Some(py_cpu)) =
+        (fields.get(1), fields.get(3), fields.get(5), fields.get(7))
+    else {
         bail!("unexpected output of the Python benchmark: {text:?}");
     };
-    let (evals, secs): (f64, f64) = (evals.parse()?, secs.parse()?);
+    let (evals, secs, py_cpu): (f64, f64, f64) = (evals.parse()?, secs.parse()?, py_cpu.parse()?);
     let py_rate = evals / secs;
+    let py_cpu_rate = evals / py_cpu;
     // The Rust run is short: repeat it (the same deterministic search) for at least a second
     // and take the mean rate (the Python figure is one run).
     let mut total = 0.0;
+    let mut total_cpu = 0.0;
     let mut repetitions = 0;
     let (mut r, mut work) = (None, (0, 0, 0, 0));
     while total < 1.0 || repetitions < 3 {
         let mut ev = problem.evaluator();
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), cpu_seconds());
         let m = minimise_bounded(|v, bound| ev.value(v, bound), &x0, &opts);
         let s = t0.elapsed().as_secs_f64();
+        total_cpu += cpu_seconds() - c0;
         total += s;
         repetitions += 1;
         let (gains, hamiltonians) = ev.work();
@@ -84,6 +103,7 @@ pub fn run(python: Option<PathBuf>) -> Result<()> {
     let r = r.expect("at least one repetition");
     let rust_s = total / repetitions as f64;
     let rust_rate = r.evaluations as f64 / rust_s;
+    let rust_cpu_rate = r.evaluations as f64 / (total_cpu / repetitions as f64);
     println!(
         "rust:   {} evaluations in {rust_s:.3} s = {rust_rate:.0} evaluations/s (J = {:.6}; mean of {repetitions} runs)",
         r.evaluations, r.value
@@ -95,7 +115,11 @@ pub fn run(python: Option<PathBuf>) -> Result<()> {
     println!(
         "python: {evals} evaluations in {secs:.3} s = {py_rate:.0} evaluations/s (J = {j}; scipy Nelder-Mead + slycot ab13dd)"
     );
-    println!("ratio rust / python: {:.1}", rust_rate / py_rate);
+    println!(
+        "ratio rust / python: {:.1} (wall time); {:.1} (CPU time: rust {rust_cpu_rate:.0}, python {py_cpu_rate:.0} evaluations per CPU second)",
+        rust_rate / py_rate,
+        rust_cpu_rate / py_cpu_rate
+    );
     println!("(command: cargo xtask design --bench{})", {
         let p = python.display().to_string();
         if p.ends_with(".venv/bin/python") {
