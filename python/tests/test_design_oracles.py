@@ -258,3 +258,68 @@ def test_tuned_design_is_robustly_stable(probe: Probe) -> None:
         a, b, c = do.heli_matrices(scale)
         cl = do.pi_sfb_pio_loop(v, (a, b, c))
         assert np.max(np.linalg.eigvals(cl.a).real) < bound, scale
+
+
+def _hamiltonian(s: do.StateSpace, gamma: float) -> Array:
+    """H(gamma) of a strictly proper system: [[A, B B^T / gamma], [-C^T C / gamma, -A^T]]."""
+    return np.block([[s.a, s.b @ s.b.T / gamma], [-s.c.T @ s.c / gamma, -s.a.T]])
+
+
+def hamiltonian_cases() -> list[tuple[str, Array, float]]:
+    """(name, H, relative tolerance): random Hamiltonians, and H(gamma) of T_wu of the
+    reference set below, just above and at its peak (imaginary-axis eigenvalues, a pair about
+    to leave the axis, a double eigenvalue on the axis)."""
+    rng = np.random.default_rng(11)
+    cases: list[tuple[str, Array, float]] = []
+    for n in (3, 6, 12):
+        a = rng.standard_normal((n, n))
+        g = rng.standard_normal((n, n))
+        f = rng.standard_normal((n, n))
+        h = np.block([[a, g + g.T], [f + f.T, -a.T]])
+        cases.append((f"random {n}", h, 1e-10))
+    s = do.t_wu(do.pi_sfb_pio_loop(reference_gains(), do.heli_matrices()))
+    peak = do.hinf_ab13dd(s)[0]
+    cases.append(("T_wu, gamma = 0.9 J", _hamiltonian(s, 0.9 * peak), 1e-10))
+    cases.append(("T_wu, gamma = (1 + 1e-6) J", _hamiltonian(s, (1 + 1e-6) * peak), 1e-10))
+    # At the peak the crossing is a double eigenvalue j w: a perturbation eps ||H|| of the
+    # matrix moves it by about sqrt(eps) ||H|| in any backward-stable method, numpy's included.
+    cases.append(("T_wu, gamma = J", _hamiltonian(s, peak), 1e-8))
+    return cases
+
+
+@pytest.mark.parametrize("case", hamiltonian_cases(), ids=lambda c: c[0])
+def test_hamiltonian_eigenvalues_match_numpy(probe: Probe,
+                                             case: tuple[str, Array, float]) -> None:
+    # The square-reduced (PVL) eigenvalues of the H-infinity solver against LAPACK's dense ones:
+    # each Rust value stands for the pair +-lambda.
+    _, h, tol = case
+    n = h.shape[0] // 2
+    out = values(probe(f"hamiltonian {n} {fmt(h)}")[0])
+    ours = out[0::2] + 1j * out[1::2]
+    ref = np.linalg.eigvals(h)
+    scale = np.linalg.norm(h)
+    both = np.concatenate([ours, -ours])
+    for lam in ref:
+        assert np.min(np.abs(both - lam)) <= tol * scale, lam
+    for lam in ours:
+        assert np.min(np.minimum(np.abs(ref - lam), np.abs(ref + lam))) <= tol * scale, lam
+
+
+def test_each_evaluation_of_the_search_agrees_with_slycot(probe: Probe) -> None:
+    # Every 40th evaluation of the fast evaluator along its own fminsearch path (the run that
+    # `cargo xtask design --bench` times), recomputed with slycot ab13dd on the numpy
+    # interconnection of the same gains: the same J to 1e-9, attained at the reported frequency.
+    out = values(probe("path 40")[0])
+    count = int(out[0])
+    rows = out[1:].reshape(count, 26)
+    assert count >= 50
+    plant = do.heli_matrices()
+    worst = 0.0
+    for j_rust, w_peak, *v in rows:
+        s = do.t_wu(do.pi_sfb_pio_loop(np.array(v), plant))
+        j_ref = do.hinf_ab13dd(s)[0]
+        worst = max(worst, abs(j_rust - j_ref) / j_ref)
+        n = s.a.shape[0]
+        g = s.c @ np.linalg.solve(1j * w_peak * np.eye(n) - s.a, s.b) + s.d
+        assert abs(np.linalg.norm(g, 2) - j_rust) <= 1e-12 * j_rust
+    assert worst <= 1e-9, worst
