@@ -347,6 +347,31 @@ mod tests {
     }
 
     #[test]
+    fn early_stops_change_no_decision_of_the_search() {
+        // One fminsearch run (4,800 evaluations) with the fast evaluator, once asked with
+        // Nelder-Mead's bounds and once always in full: the same path (vertices and counts bit
+        // for bit). The values may differ in the last bit: an evaluation stopped early hands
+        // the next one a different warm start, and the polished peak depends on it only at
+        // rounding level. The final value stays within the level set's tolerance of the
+        // level-set value of `objective`.
+        let prob = TuningProblem::new(&HeliParams::PAPER);
+        let x0 = initial_guess(&prob).unwrap().to_vector();
+        let opts = Options::fminsearch(x0.len());
+        let mut bounded = prob.evaluator();
+        let a = nelder_mead::minimise_bounded(|v, b| bounded.value(v, b), &x0, &opts);
+        let mut full = prob.evaluator();
+        let b = nelder_mead::minimise(|v| full.value(v, f64::INFINITY), &x0, &opts);
+        assert_eq!(
+            (&a.x, a.evaluations, a.iterations, a.stop),
+            (&b.x, b.evaluations, b.iterations, b.stop)
+        );
+        assert!((a.value - b.value).abs() <= 4.0 * f64::EPSILON * b.value);
+        assert!(bounded.stopped_early > 0 && full.stopped_early == 0);
+        let reference = prob.objective(&a.x);
+        assert!((a.value - reference).abs() <= 3.0 * HINF_TOL * reference);
+    }
+
+    #[test]
     fn initial_guess_is_feasible() {
         let prob = TuningProblem::new(&HeliParams::PAPER);
         let g = initial_guess(&prob).unwrap();
