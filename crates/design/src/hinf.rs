@@ -443,26 +443,39 @@ impl HinfSolver {
             }
             return Ok(());
         }
-        let (a, b, c, d) = (&self.t, &self.b, &self.c, &self.d);
-        let (m, p) = (self.m, self.p);
-        let g2 = gamma * gamma;
-        let r = d.tr_mul(d) - DMatrix::<f64>::identity(m, m) * g2;
-        let s = d * d.transpose() - DMatrix::<f64>::identity(p, p) * g2;
-        // Both are negative definite for gamma > sigma_max(D): LU is enough.
-        let singular = DesignError::NoConvergence("the H-infinity level set (singular R)");
-        let r_inv = r.lu().try_inverse().ok_or(singular.clone())?;
-        let s_inv = s.lu().try_inverse().ok_or(singular)?;
-        let br = b * &r_inv;
-        h.view_mut((0, 0), (n, n))
-            .copy_from(&(a - &br * d.transpose() * c));
-        h.view_mut((0, n), (n, n))
-            .copy_from(&(&br * b.transpose() * (-gamma)));
-        h.view_mut((n, 0), (n, n))
-            .copy_from(&(c.transpose() * &s_inv * c * gamma));
-        h.view_mut((n, n), (n, n))
-            .copy_from(&(-a.transpose() + c.transpose() * d * &br.transpose()));
-        Ok(())
+        general_hamiltonian(&self.t, &self.b, &self.c, &self.d, gamma, h).ok_or(
+            DesignError::NoConvergence("the H-infinity level set (singular R)"),
+        )
     }
+}
+
+/// H(gamma) of (A, B, C, D) by the formula of the module header into `h` (2n x 2n); None when
+/// R or S is singular (gamma = a singular value of D).
+fn general_hamiltonian(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    d: &DMatrix<f64>,
+    gamma: f64,
+    h: &mut DMatrix<f64>,
+) -> Option<()> {
+    let (n, m, p) = (a.nrows(), b.ncols(), c.nrows());
+    let g2 = gamma * gamma;
+    let r = d.transpose() * d - DMatrix::<f64>::identity(m, m) * g2;
+    let s = d * d.transpose() - DMatrix::<f64>::identity(p, p) * g2;
+    // Both are negative definite for gamma > sigma_max(D): LU is enough.
+    let r_inv = r.lu().try_inverse()?;
+    let s_inv = s.lu().try_inverse()?;
+    let br = b * &r_inv;
+    h.view_mut((0, 0), (n, n))
+        .copy_from(&(a - &br * d.transpose() * c));
+    h.view_mut((0, n), (n, n))
+        .copy_from(&(&br * b.transpose() * (-gamma)));
+    h.view_mut((n, 0), (n, n))
+        .copy_from(&(c.transpose() * &s_inv * c * gamma));
+    h.view_mut((n, n), (n, n))
+        .copy_from(&(-a.transpose() + c.transpose() * d * &br.transpose()));
+    Some(())
 }
 
 /// j omega is a pole: only reachable for a system on the stability boundary, which the callers
@@ -666,24 +679,9 @@ fn dense_gain(sys: &StateSpace, omega: f64) -> Result<f64, DesignError> {
 }
 
 fn dense_hamiltonian(sys: &StateSpace, gamma: f64) -> Option<DMatrix<f64>> {
-    let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
-    let (n, m, p) = (sys.n_states(), sys.n_inputs(), sys.n_outputs());
-    let g2 = gamma * gamma;
-    let r = d.transpose() * d - DMatrix::<f64>::identity(m, m) * g2;
-    let s = d * d.transpose() - DMatrix::<f64>::identity(p, p) * g2;
-    // Both are negative definite for gamma > sigma_max(D): LU is enough.
-    let r_inv = r.lu().try_inverse()?;
-    let s_inv = s.lu().try_inverse()?;
-    let br = b * &r_inv;
+    let n = sys.n_states();
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
-    h.view_mut((0, 0), (n, n))
-        .copy_from(&(a - &br * d.transpose() * c));
-    h.view_mut((0, n), (n, n))
-        .copy_from(&(&br * b.transpose() * (-gamma)));
-    h.view_mut((n, 0), (n, n))
-        .copy_from(&(c.transpose() * &s_inv * c * gamma));
-    h.view_mut((n, n), (n, n))
-        .copy_from(&(-a.transpose() + c.transpose() * d * &br.transpose()));
+    general_hamiltonian(sys.a(), sys.b(), sys.c(), sys.d(), gamma, &mut h)?;
     Some(h)
 }
 
