@@ -121,11 +121,16 @@ unsafe fn with_instance<M: Model>(
         return FMI2_ERROR;
     };
     let result = catch_unwind(AssertUnwindSafe(|| {
-        let result = match instance.check_state(function) {
-            Err(e) if checked => Err(e),
-            _ => body(instance),
+        // The error is only built when the check fails (this runs on every call).
+        let result = if checked && !instance.may_call(function) {
+            Err(instance.illegal_call())
+        } else {
+            body(instance)
         };
-        result.unwrap_or_else(|e| instance.fail(function, &e))
+        match result {
+            Ok(status) => status,
+            Err(e) => instance.fail(function, &e),
+        }
     }));
     result.unwrap_or_else(|payload| {
         let error = Fmi2Error::Internal(panic_message(payload));
@@ -134,6 +139,7 @@ unsafe fn with_instance<M: Model>(
 }
 
 /// A slice from a C array of `n` elements.
+#[inline]
 unsafe fn c_slice<'a, T>(p: *const T, n: usize, name: &'static str) -> Result<&'a [T], Fmi2Error> {
     if n == 0 {
         return Ok(&[]);
@@ -150,6 +156,7 @@ unsafe fn c_slice<'a, T>(p: *const T, n: usize, name: &'static str) -> Result<&'
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
 }
 
+#[inline]
 unsafe fn c_slice_mut<'a, T>(
     p: *mut T,
     n: usize,

@@ -48,10 +48,12 @@ impl<T> HandleMap<T> {
         self.last
     }
 
+    #[inline]
     fn position(&self, token: usize) -> Option<usize> {
         self.entries.iter().position(|(t, _)| *t == token)
     }
 
+    #[inline]
     pub fn get(&self, token: usize) -> Option<&T> {
         self.position(token).map(|i| &self.entries[i].1)
     }
@@ -72,6 +74,7 @@ pub fn as_pointer(token: usize) -> *mut c_void {
 }
 
 /// The token an importer's pointer stands for (any pointer; the map decides if it is one).
+#[inline]
 pub fn token_of(pointer: *const c_void) -> usize {
     pointer.addr()
 }

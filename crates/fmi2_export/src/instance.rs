@@ -60,11 +60,22 @@ impl<M: Model> Instance<M> {
     }
 
     /// Is `function` allowed in the current state? (The one calling-sequence check per call.)
+    #[inline]
+    pub fn may_call(&self, function: Function) -> bool {
+        function.allowed_in().contains(self.state)
+    }
+
+    /// The error of a function called in a state that does not allow it.
+    pub fn illegal_call(&self) -> Fmi2Error {
+        Fmi2Error::IllegalCall(self.state)
+    }
+
+    /// [`Self::may_call`] as a result.
     pub fn check_state(&self, function: Function) -> Result<(), Fmi2Error> {
-        if function.allowed_in().contains(self.state) {
+        if self.may_call(function) {
             Ok(())
         } else {
-            Err(Fmi2Error::IllegalCall(self.state))
+            Err(self.illegal_call())
         }
     }
 
@@ -90,12 +101,17 @@ impl<M: Model> Instance<M> {
     }
 
     /// Look up `vr` for access of one of the `expected` kinds.
+    #[inline]
     fn lookup(&self, vr: u32, expected: &[VarKind]) -> Result<&'static VariableInfo, Fmi2Error> {
         let info = M::info();
-        let v = info.variable(vr).ok_or(Fmi2Error::UnknownValueReference {
-            vr,
-            model: info.model_identifier,
-        })?;
+        // ok_or_else: the error is built only for an unknown reference (every value of every
+        // get and set passes here).
+        let v = info
+            .variable(vr)
+            .ok_or_else(|| Fmi2Error::UnknownValueReference {
+                vr,
+                model: info.model_identifier,
+            })?;
         if !expected.contains(&v.kind) {
             return Err(Fmi2Error::WrongType {
                 vr,
@@ -110,6 +126,7 @@ impl<M: Model> Instance<M> {
     /// May `v` be set in the current state? (FMI 2.0, section 4.2.4, table of fmi2SetXXX.)
     /// Inputs may also be set in Instantiated, as the Reference FMUs allow, so that importers
     /// which apply every start value before initialization work.
+    #[inline]
     fn settable(&self, v: &'static VariableInfo) -> Result<(), Fmi2Error> {
         let allowed = match self.state {
             CallingState::Instantiated => {
@@ -533,6 +550,7 @@ pub fn unsupported(function: Function) -> Fmi2Error {
     })
 }
 
+#[inline]
 fn check_real(v: &'static VariableInfo, x: f64) -> Result<(), Fmi2Error> {
     if !x.is_finite() {
         return Err(Fmi2Error::NotFinite {
@@ -561,6 +579,7 @@ fn check_real(v: &'static VariableInfo, x: f64) -> Result<(), Fmi2Error> {
     Ok(())
 }
 
+#[inline]
 fn check_integer(v: &'static VariableInfo, x: i32) -> Result<(), Fmi2Error> {
     if !v.is_item(x) {
         return Err(Fmi2Error::NotAnItem {

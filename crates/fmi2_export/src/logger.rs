@@ -30,6 +30,9 @@ pub struct Logger {
     categories: &'static [&'static str],
     /// Whether each category of `categories` is sent.
     enabled: Vec<bool>,
+    /// Whether `CAT_CALLS` is sent (follows `enabled`): [`Logger::call`] runs on every call of
+    /// every function, so it tests one flag instead of comparing category names.
+    calls_on: bool,
 }
 
 // SAFETY: the environment pointer is never dereferenced by us; it is handed back to the
@@ -45,7 +48,7 @@ impl Logger {
         logging_on: bool,
         categories: &'static [&'static str],
     ) -> Logger {
-        Logger {
+        let mut logger = Logger {
             callback,
             environment,
             instance_name: to_cstring(instance_name),
@@ -54,7 +57,10 @@ impl Logger {
                 .iter()
                 .map(|c| logging_on || *c == CAT_ERROR)
                 .collect(),
-        }
+            calls_on: false,
+        };
+        logger.calls_on = logger.category_enabled(CAT_CALLS);
+        logger
     }
 
     pub fn instance_name(&self) -> &str {
@@ -81,6 +87,7 @@ impl Logger {
             }
         }
         self.enabled = enabled;
+        self.calls_on = self.category_enabled(CAT_CALLS);
         Ok(())
     }
 
@@ -130,8 +137,9 @@ impl Logger {
         self.log(FMI2_OK, CAT_EVENTS, message);
     }
 
+    #[inline]
     pub fn call(&self, message: impl FnOnce() -> String) {
-        if self.category_enabled(CAT_CALLS) {
+        if self.calls_on {
             self.log(FMI2_OK, CAT_CALLS, &message());
         }
     }

@@ -129,6 +129,7 @@ pub struct ModelInfo {
 impl ModelInfo {
     /// Look a variable up by value reference (one table index: this runs for every value of
     /// every fmi2Get/fmi2Set call).
+    #[inline]
     pub fn variable(&self, vr: u32) -> Option<&'static VariableInfo> {
         let position = *self.vr_index.get(usize::try_from(vr).ok()?)?;
         self.variables.get(usize::from(position))
@@ -234,6 +235,7 @@ pub struct ValuesMut<'a> {
 }
 
 impl<const R: usize, const I: usize, const B: usize> Values<R, I, B> {
+    #[inline]
     pub fn view(&self) -> ValuesRef<'_> {
         ValuesRef {
             real: &self.real,
@@ -242,6 +244,7 @@ impl<const R: usize, const I: usize, const B: usize> Values<R, I, B> {
         }
     }
 
+    #[inline]
     pub fn view_mut(&mut self) -> ValuesMut<'_> {
         ValuesMut {
             real: &mut self.real,
