@@ -15,7 +15,7 @@ use heli_models::experiment::{Experiment, Flow, Outcome, Record};
 use heli_models::metrics::{AxisMetrics, RunMetrics};
 use heli_sweep::fmus::FmuPaths;
 use heli_sweep::master::Master;
-use heli_sweep::output::{TRAJECTORY_COLUMNS, TrajectoryWriter, write_samples};
+use heli_sweep::output::{SamplesWriter, TRAJECTORY_COLUMNS, TrajectoryWriter};
 use heli_sweep::summary::{markdown, summarize};
 use heli_sweep::sweep::{self, SweepConfig};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -326,14 +326,16 @@ fn sweep_command(cfg: &SweepConfig, out: &Path) -> Result<()> {
         .expect("a valid template")
         .progress_chars("=> "),
     );
+    let samples_csv = out.join("samples.csv");
+    // The rows are written as the runs finish (in row order), not held until the end.
+    let mut rows = SamplesWriter::create(&samples_csv, cfg.t_stop)?;
     let t0 = Instant::now();
-    let outcome = sweep::run(cfg, &stop, |_| bar.inc(1))?;
+    let outcome = sweep::run_streaming(cfg, &stop, |_| bar.inc(1), |r| rows.row(r))?;
     let wall = t0.elapsed().as_secs_f64();
+    rows.finish()?;
     bar.finish_and_clear();
 
     let nominal = Master::new(&cfg.fmus, "nominal")?.nominal_parameters();
-    let samples_csv = out.join("samples.csv");
-    write_samples(&samples_csv, &outcome.results, cfg.t_stop)?;
     let summaries: Vec<_> = cfg
         .controllers
         .iter()

@@ -48,7 +48,7 @@ fn axis_values(m: Option<&AxisMetrics>) -> [f64; 7] {
     }
 }
 
-/// The column names of [`write_samples`].
+/// The column names of [`SamplesWriter`].
 pub fn sample_columns() -> Vec<String> {
     let mut cols: Vec<String> = vec!["sample".into(), "controller".into()];
     cols.extend(HeliParams::NAMES[..UNCERTAIN].iter().map(|p| p.to_string()));
@@ -60,25 +60,56 @@ pub fn sample_columns() -> Vec<String> {
     cols
 }
 
-/// Every result of a sweep, one row each.
-pub fn write_samples(path: &Path, results: &[SampleResult], t_stop: f64) -> Result<()> {
-    let mut w = create(path)?;
-    writeln!(w, "{}", sample_columns().join(","))?;
-    for r in results {
-        let mut fields: Vec<String> = vec![r.index.to_string(), r.controller.name.clone()];
-        fields.extend(r.parameters.iter().map(|p| p.to_string()));
-        fields.push(u8::from(r.end.is_stable()).to_string());
-        fields.push(r.end.time(t_stop).to_string());
+/// Writes samples.csv row by row, as a sweep's results come in (see `sweep::run_streaming`).
+pub struct SamplesWriter {
+    w: BufWriter<File>,
+    t_stop: f64,
+}
+
+impl SamplesWriter {
+    /// Creates `path` with its header; `t_stop` is the end time of a completed run.
+    pub fn create(path: &Path, t_stop: f64) -> Result<SamplesWriter> {
+        let mut w = create(path)?;
+        writeln!(w, "{}", sample_columns().join(","))?;
+        Ok(SamplesWriter { w, t_stop })
+    }
+
+    /// One result's row.
+    pub fn row(&mut self, r: &SampleResult) -> Result<()> {
+        write!(self.w, "{},{}", r.index, r.controller.name)?;
+        for p in &r.parameters {
+            write!(self.w, ",{p}")?;
+        }
+        write!(
+            self.w,
+            ",{},{}",
+            u8::from(r.end.is_stable()),
+            r.end.time(self.t_stop)
+        )?;
         let m = r.metrics.as_ref();
         for axis in [m.map(|m| &m.pitch), m.map(|m| &m.yaw)] {
-            fields.extend(axis_values(axis).iter().map(|v| v.to_string()));
+            for v in axis_values(axis) {
+                write!(self.w, ",{v}")?;
+            }
         }
-        fields.push(m.map_or(f64::NAN, |m| m.peak_v[0]).to_string());
-        fields.push(m.map_or(f64::NAN, |m| m.peak_v[1]).to_string());
-        writeln!(w, "{}", fields.join(","))?;
+        let peak = m.map_or([f64::NAN; 2], |m| m.peak_v);
+        writeln!(self.w, ",{},{}", peak[0], peak[1])?;
+        Ok(())
     }
-    w.flush()?;
-    Ok(())
+
+    pub fn finish(mut self) -> Result<()> {
+        self.w.flush()?;
+        Ok(())
+    }
+}
+
+/// Every result of a sweep, one row each.
+pub fn write_samples(path: &Path, results: &[SampleResult], t_stop: f64) -> Result<()> {
+    let mut w = SamplesWriter::create(path, t_stop)?;
+    for r in results {
+        w.row(r)?;
+    }
+    w.finish()
 }
 
 /// The column names of [`TrajectoryWriter`], qualified as the fmpy driver records them.

@@ -4,6 +4,7 @@
 //! controller) job from a shared counter and sends the result back. Setting `stop` (Ctrl-C)
 //! lets every worker finish its current run and quit: the results so far are returned.
 
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc;
 
@@ -65,7 +66,7 @@ fn worker(
     id: usize,
     next_job: &AtomicU64,
     stop: &AtomicBool,
-    results: &mpsc::Sender<Result<SampleResult>>,
+    results: &mpsc::SyncSender<Result<SampleResult>>,
 ) -> Result<()> {
     let mut master = Master::new(&cfg.fmus, &format!("sweep{id}"))
         .with_context(|| format!("worker {id}: loading the FMUs"))?;
@@ -125,17 +126,93 @@ fn rank(c: &Controller) -> usize {
 pub fn run(
     cfg: &SweepConfig,
     stop: &AtomicBool,
+    on_result: impl FnMut(&SampleResult),
+) -> Result<SweepOutcome> {
+    run_streaming(cfg, stop, on_result, |_| Ok(()))
+}
+
+/// Results that arrive out of order, handed on in the order of the result rows: by sample
+/// index, then by the controllers' order in `experiments/cases.toml`. Jobs are taken in order,
+/// so it holds at most about one result per worker.
+struct InOrder {
+    /// The ranks of the sweep's controllers, in row order.
+    ranks: Vec<usize>,
+    /// Position of the next row to hand on.
+    next: u64,
+    pending: BTreeMap<(u64, usize), SampleResult>,
+}
+
+impl InOrder {
+    fn new(cfg: &SweepConfig) -> InOrder {
+        let mut ranks: Vec<usize> = cfg.controllers.iter().map(|c| rank(c)).collect();
+        ranks.sort_unstable();
+        InOrder {
+            ranks,
+            next: 0,
+            pending: BTreeMap::new(),
+        }
+    }
+
+    fn key(r: &SampleResult) -> (u64, usize) {
+        (r.index, rank(r.controller))
+    }
+
+    /// Adds `r` and hands on every result that is now next in order.
+    fn push(&mut self, r: SampleResult, mut emit: impl FnMut(SampleResult)) {
+        self.pending.insert(Self::key(&r), r);
+        let n = self.ranks.len() as u64;
+        while let Some(entry) = self.pending.first_entry() {
+            let expected = (self.next / n, self.ranks[(self.next % n) as usize]);
+            if *entry.key() != expected {
+                break;
+            }
+            emit(entry.remove());
+            self.next += 1;
+        }
+    }
+
+    /// What is left (after an interruption), in row order.
+    fn finish(self, emit: impl FnMut(SampleResult)) {
+        self.pending.into_values().for_each(emit);
+    }
+}
+
+/// Run the sweep; `on_result` sees each result as it arrives (for a progress bar), `on_row`
+/// sees them in the order of the returned results (sample index, then the controllers' order
+/// in `experiments/cases.toml`) as soon as every earlier one has arrived: the rows of
+/// samples.csv are written as the sweep runs. An error of `on_row` stops the sweep.
+pub fn run_streaming(
+    cfg: &SweepConfig,
+    stop: &AtomicBool,
     mut on_result: impl FnMut(&SampleResult),
+    mut on_row: impl FnMut(&SampleResult) -> Result<()>,
 ) -> Result<SweepOutcome> {
     if cfg.controllers.is_empty() || cfg.workers == 0 {
         return Err(anyhow!(
             "a sweep needs at least one controller and one worker"
         ));
     }
+    for (i, c) in cfg.controllers.iter().enumerate() {
+        if cfg.controllers[..i].iter().any(|d| d.name == c.name) {
+            return Err(anyhow!("controller {} is listed twice", c.name));
+        }
+    }
     let next_job = AtomicU64::new(0);
-    let (tx, rx) = mpsc::channel();
+    // Bounded: workers wait instead of queueing results if the rows cannot be written as
+    // fast as they arrive.
+    let (tx, rx) = mpsc::sync_channel(4 * cfg.workers);
     let mut results = Vec::with_capacity(cfg.jobs() as usize);
+    let mut in_order = InOrder::new(cfg);
     let mut first_error = None;
+    let mut emit = |r: SampleResult, first_error: &mut Option<anyhow::Error>| {
+        if first_error.is_none()
+            && let Err(e) = on_row(&r)
+        {
+            stop.store(true, Ordering::Relaxed);
+            *first_error = Some(e);
+        }
+        results.push(r);
+    };
     std::thread::scope(|scope| {
         for id in 0..cfg.workers {
             let (tx, next_job) = (tx.clone(), &next_job);
@@ -150,7 +227,7 @@ pub fn run(
             match received {
                 Ok(r) => {
                     on_result(&r);
-                    results.push(r);
+                    in_order.push(r, |r| emit(r, &mut first_error));
                 }
                 Err(e) => {
                     // Stop the others; keep the first error to report.
@@ -160,10 +237,10 @@ pub fn run(
             }
         }
     });
+    in_order.finish(|r| emit(r, &mut first_error));
     if let Some(e) = first_error {
         return Err(e);
     }
-    results.sort_by_key(|r| (r.index, rank(r.controller)));
     let interrupted = (results.len() as u64) < cfg.jobs();
     Ok(SweepOutcome {
         results,

@@ -97,6 +97,41 @@ fn results_do_not_depend_on_the_number_of_workers() {
     }
 }
 
+/// The rows a streaming sweep hands on come in the order of the sorted results (sample index,
+/// then the controllers' order in `experiments/cases.toml`, here the reverse of the order they
+/// are given in), and are the same as the results of a sweep on one worker, sorted
+/// independently here.
+#[test]
+fn streamed_rows_come_in_row_order() {
+    let mut cfg = config(2, 8);
+    cfg.controllers.reverse();
+    let mut rows = Vec::new();
+    let streamed = sweep::run_streaming(
+        &cfg,
+        &AtomicBool::new(false),
+        |_| {},
+        |r| {
+            rows.push(r.clone());
+            Ok(())
+        },
+    )
+    .unwrap();
+    let mut one = sweep::run(&config(1, 8), &AtomicBool::new(false), |_| {}).unwrap();
+    let position = |name: &str| {
+        experiments()
+            .controllers
+            .iter()
+            .position(|c| c.name == name)
+            .unwrap()
+    };
+    one.results
+        .sort_by_key(|r| (r.index, position(&r.controller.name)));
+    assert_eq!(rows.len(), 16);
+    assert!(same(&rows, &streamed.results));
+    assert!(same(&rows, &one.results));
+    assert_eq!(rows[0].controller.name, "pi_sfb_pio");
+}
+
 /// Setting the stop flag (what Ctrl-C does) ends the sweep early with the finished runs, each
 /// identical to the same run of an uninterrupted sweep.
 #[test]
