@@ -9,9 +9,11 @@
 //! caught and reported as fmi2Fatal.
 #![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
 
+use std::cell::Cell;
 use std::ffi::{CStr, c_char};
 use std::marker::PhantomData;
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{LazyLock, PoisonError, RwLock};
 
 use fmu_model::Model;
@@ -41,17 +43,34 @@ fn new_live() -> Live {
 
 /// The live instances of one model in this process. The `fmi2Component` an importer gets is a
 /// token of this table (see `handles.rs`); the values are the addresses of the boxed
-/// instances. This is the one piece of process-wide state of the layer: it holds no model data,
-/// and costs a read lock per call.
+/// instances. This is the one piece of process-wide state of the layer: it holds no model data.
+///
+/// Every call looks its handle up here. The last lookup of each thread is remembered with the
+/// number of instances freed so far: a call with the same handle while no instance was freed
+/// since finds the same live instance without taking the lock (an atomic load instead of two
+/// atomic read-modify-writes of the lock, on every call of a closed loop). Any free, of any
+/// instance, makes every thread look up again under the lock, so a freed handle is refused as
+/// before.
 pub struct InstanceTable<M> {
     live: LazyLock<Live>,
+    /// Instances unregistered so far (incremented under the write lock, before the instance is
+    /// dropped).
+    freed: AtomicU64,
     _model: PhantomData<fn() -> M>,
+}
+
+/// A thread's last lookup: (table address, token, instance address, `freed` when looked up).
+type LastLookup = (usize, usize, usize, u64);
+
+thread_local! {
+    static LAST_LOOKUP: Cell<LastLookup> = const { Cell::new((0, 0, 0, u64::MAX)) };
 }
 
 impl<M: Model> InstanceTable<M> {
     pub const fn new() -> Self {
         InstanceTable {
             live: LazyLock::new(new_live),
+            freed: AtomicU64::new(0),
             _model: PhantomData,
         }
     }
@@ -71,22 +90,33 @@ impl<M: Model> InstanceTable<M> {
     /// SAFETY: the importer must not free an instance while another call on it is running (FMI
     /// 2.0, section 2.1.4: calls on one instance are not concurrent).
     unsafe fn get<'a>(&self, c: fmi2Component) -> Option<&'a mut Instance<M>> {
-        let address = *self
-            .live
-            .read()
-            .unwrap_or_else(PoisonError::into_inner)
-            .get(handles::token_of(c))?;
+        let token = handles::token_of(c);
+        let table = std::ptr::from_ref(self).addr();
+        // Loaded before the table is read: a free after this load changes the count the next
+        // call compares with.
+        let freed = self.freed.load(Ordering::Acquire);
+        let (t, k, a, f) = LAST_LOOKUP.get();
+        let address = if (t, k, f) == (table, token, freed) {
+            a
+        } else {
+            let a = *self
+                .live
+                .read()
+                .unwrap_or_else(PoisonError::into_inner)
+                .get(token)?;
+            LAST_LOOKUP.set((table, token, a, freed));
+            a
+        };
         // SAFETY: registered addresses are live boxes until fmi2FreeInstance unregisters them.
         Some(unsafe { &mut *(address as *mut Instance<M>) })
     }
 
     /// Unregisters `c` and gives back its instance (None if it is not a live instance).
     fn take(&self, c: fmi2Component) -> Option<Box<Instance<M>>> {
-        let address = self
-            .live
-            .write()
-            .unwrap_or_else(PoisonError::into_inner)
-            .remove(handles::token_of(c))?;
+        let mut live = self.live.write().unwrap_or_else(PoisonError::into_inner);
+        let address = live.remove(handles::token_of(c))?;
+        self.freed.fetch_add(1, Ordering::Release);
+        drop(live);
         // SAFETY: the address came from Box::into_raw in `register` and was registered until
         // just now, so this is its only owner.
         Some(unsafe { Box::from_raw(address as *mut Instance<M>) })
