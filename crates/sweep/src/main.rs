@@ -15,9 +15,9 @@ use heli_models::experiment::{Experiment, Flow, Outcome, Record};
 use heli_models::metrics::{AxisMetrics, RunMetrics};
 use heli_sweep::fmus::FmuPaths;
 use heli_sweep::master::Master;
-use heli_sweep::output::{TRAJECTORY_COLUMNS, TrajectoryWriter, write_samples};
+use heli_sweep::output::{TRAJECTORY_COLUMNS, TrajectoryWriter, read_samples, write_samples};
 use heli_sweep::summary::{markdown, summarize};
-use heli_sweep::sweep::{self, SweepConfig};
+use heli_sweep::sweep::{self, SweepConfig, SweepOutcome};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
 
@@ -72,6 +72,19 @@ enum Command {
         /// Output folder: samples.csv and summary.md.
         #[arg(long, default_value = "sweep_out")]
         out: PathBuf,
+        /// Index of the first sample: run samples [first, first + samples) only, each row the
+        /// one the sweep from 0 writes (a shard of a larger sweep, see docs/sweep.md).
+        #[arg(long, default_value_t = 0)]
+        first: u64,
+        /// Run nothing: read the runs of this sweep from FILE (a samples.csv, for example the
+        /// rows of its shards gathered from a cluster), check that they are every run of it
+        /// once, and write samples.csv and summary.md from them.
+        #[arg(long, value_name = "FILE")]
+        results: Option<PathBuf>,
+        /// With --results: the wall time (s) of the runs, for the summary (with --workers, the
+        /// number of workers that ran them).
+        #[arg(long, value_name = "S", requires = "results")]
+        wall_time: Option<f64>,
     },
     /// One closed-loop run written to CSV, one row per communication point.
     Trajectory {
@@ -195,6 +208,9 @@ fn run(cli: Cli) -> Result<()> {
             t_stop,
             step,
             out,
+            first,
+            results,
+            wall_time,
         } => {
             if samples == 0 {
                 bail!("--samples must be at least 1");
@@ -226,6 +242,7 @@ fn run(cli: Cli) -> Result<()> {
             }
             let cfg = SweepConfig {
                 fmus: FmuPaths::in_dir(&cli.dist)?,
+                first,
                 samples,
                 spread,
                 seed,
@@ -236,7 +253,15 @@ fn run(cli: Cli) -> Result<()> {
                 step: step.unwrap_or(cases::experiments().step),
                 workers,
             };
-            sweep_command(&cfg, &out)
+            match results {
+                Some(rows) => {
+                    let nominal = Master::new(&cfg.fmus, "nominal")?.nominal_parameters();
+                    let outcome = sweep::from_rows(&cfg, read_samples(&rows)?, &nominal)
+                        .with_context(|| format!("{}", rows.display()))?;
+                    write_report(&cfg, &outcome, wall_time.unwrap_or(f64::NAN), &out)
+                }
+                None => sweep_command(&cfg, &out),
+            }
         }
     }
 }
@@ -330,7 +355,12 @@ fn sweep_command(cfg: &SweepConfig, out: &Path) -> Result<()> {
     let outcome = sweep::run(cfg, &stop, |_| bar.inc(1))?;
     let wall = t0.elapsed().as_secs_f64();
     bar.finish_and_clear();
+    write_report(cfg, &outcome, wall, out)
+}
 
+/// Writes samples.csv and summary.md of `outcome` into `out`, and prints the summary; `wall` is
+/// the wall time of the runs (s).
+fn write_report(cfg: &SweepConfig, outcome: &SweepOutcome, wall: f64, out: &Path) -> Result<()> {
     let nominal = Master::new(&cfg.fmus, "nominal")?.nominal_parameters();
     let samples_csv = out.join("samples.csv");
     write_samples(&samples_csv, &outcome.results, cfg.t_stop)?;
@@ -340,10 +370,14 @@ fn sweep_command(cfg: &SweepConfig, out: &Path) -> Result<()> {
         .map(|&c| summarize(&outcome.results, c))
         .collect();
     let runs = outcome.results.len();
+    // A shard names its samples.
+    let samples = match cfg.first {
+        0 => format!("{}", cfg.samples),
+        first => format!("{} (from {first})", cfg.samples),
+    };
     let header = format!(
-        "## Monte Carlo sweep: {} samples x {} controllers, case {}, spread +-{} %, seed {}, {}, {} s at h = {} s\n\n\
+        "## Monte Carlo sweep: {samples} samples x {} controllers, case {}, spread +-{} %, seed {}, {}, {} s at h = {} s\n\n\
          {runs} closed-loop runs in {wall:.1} s wall time on {} workers: {:.1} runs/s, {:.1} runs/s per worker{}",
-        cfg.samples,
         cfg.controllers.len(),
         cfg.case.key,
         100.0 * cfg.spread,

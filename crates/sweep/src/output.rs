@@ -7,11 +7,13 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, anyhow, bail};
+use heli_models::cases;
 use heli_models::experiment::Sample;
-use heli_models::metrics::AxisMetrics;
+use heli_models::metrics::{AxisMetrics, RunMetrics};
 use heli_models::params::{HeliParams, UNCERTAIN};
 
+use crate::closed_loop::End;
 use crate::sweep::SampleResult;
 
 const AXIS_COLUMNS: [&str; 7] = [
@@ -79,6 +81,88 @@ pub fn write_samples(path: &Path, results: &[SampleResult], t_stop: f64) -> Resu
     }
     w.flush()?;
     Ok(())
+}
+
+/// The metrics of one axis from the seven values [`axis_values`] writes.
+fn axis_metrics(v: &[f64]) -> AxisMetrics {
+    let finite = |x: f64| (!x.is_nan()).then_some(x);
+    AxisMetrics {
+        rise_time: finite(v[0]),
+        settling_time: (v[1] != f64::INFINITY).then_some(v[1]),
+        overshoot_percent: v[2],
+        ise: v[3],
+        iae: v[4],
+        window_ise: finite(v[5]),
+        window_max_error: finite(v[6]),
+    }
+}
+
+/// The results of a file written by [`write_samples`], in its row order: the inverse of
+/// [`write_samples`] (numbers are shortest round-trip text, so every f64 comes back exactly;
+/// writing the results again gives the same bytes). The file does not tell a run that left the
+/// divergence bound from one whose doStep failed: both come back as [`End::Diverged`] at their
+/// end time, which is all the CSV and the summary use of them.
+pub fn read_samples(path: &Path) -> Result<Vec<SampleResult>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines();
+    let columns = sample_columns().join(",");
+    if lines.next() != Some(columns.as_str()) {
+        bail!(
+            "{}: the first line is not the header of a sweep's samples.csv ({columns})",
+            path.display()
+        );
+    }
+    let width = sample_columns().len();
+    let mut results = Vec::new();
+    for (n, line) in lines.enumerate() {
+        let row = n + 2;
+        let fields: Vec<&str> = line.split(',').collect();
+        if fields.len() != width {
+            bail!(
+                "{}: row {row} has {} fields, not {width}",
+                path.display(),
+                fields.len()
+            );
+        }
+        let index = fields[0]
+            .parse::<u64>()
+            .with_context(|| format!("{}: row {row}: sample {:?}", path.display(), fields[0]))?;
+        let controller = cases::experiments()
+            .controller(fields[1])
+            .map_err(|e| anyhow!("{}: row {row}: {e}", path.display()))?;
+        let numbers: Vec<f64> = fields[2..]
+            .iter()
+            .map(|f| f.parse::<f64>())
+            .collect::<std::result::Result<_, _>>()
+            .with_context(|| format!("{}: row {row} is not numbers", path.display()))?;
+        let parameters: [f64; UNCERTAIN] = std::array::from_fn(|i| numbers[i]);
+        let (stable, end_time) = (numbers[UNCERTAIN], numbers[UNCERTAIN + 1]);
+        let m = &numbers[UNCERTAIN + 2..];
+        let (end, metrics) = if stable == 1.0 {
+            let metrics = RunMetrics {
+                pitch: axis_metrics(&m[..7]),
+                yaw: axis_metrics(&m[7..14]),
+                peak_v: [m[14], m[15]],
+            };
+            (End::Completed, Some(metrics))
+        } else if stable == 0.0 {
+            (End::Diverged { t: end_time }, None)
+        } else {
+            bail!(
+                "{}: row {row}: stable is {stable}, not 0 or 1",
+                path.display()
+            );
+        };
+        results.push(SampleResult {
+            index,
+            controller,
+            parameters,
+            end,
+            metrics,
+        });
+    }
+    Ok(results)
 }
 
 /// The column names of [`TrajectoryWriter`], qualified as the fmpy driver records them.

@@ -24,6 +24,9 @@ pub type PlantParameters = [f64; UNCERTAIN];
 #[derive(Debug, Clone)]
 pub struct SweepConfig {
     pub fmus: FmuPaths,
+    /// Index of the first sample: the sweep runs samples [first, first + samples), each the
+    /// same run as in a sweep from 0 (a shard of a larger sweep).
+    pub first: u64,
     pub samples: u64,
     /// Relative half-width of the uniform draws (0.2: +-20 % of nominal).
     pub spread: f64,
@@ -77,7 +80,7 @@ fn worker(
         if job >= cfg.jobs() {
             break;
         }
-        let index = job / n_controllers;
+        let index = cfg.first + job / n_controllers;
         let controller = cfg.controllers[(job % n_controllers) as usize];
         let parameters = sampling::draw(cfg.seed, index, &nominal, cfg.spread);
         let exp = experiment(cfg, controller, parameters);
@@ -119,6 +122,78 @@ fn rank(c: &Controller) -> usize {
         .iter()
         .position(|k| k.name == c.name)
         .unwrap_or(usize::MAX)
+}
+
+/// The results of this sweep read back from its rows (for example the rows of its shards,
+/// gathered from a cluster): sorted as [`run`] sorts them, and checked to be every
+/// (sample, controller) of the sweep exactly once, each sample with the parameters the sampler
+/// draws for it (so rows of another seed or spread are refused). `nominal` are the plant's
+/// nominal parameters.
+pub fn from_rows(
+    cfg: &SweepConfig,
+    mut results: Vec<SampleResult>,
+    nominal: &PlantParameters,
+) -> Result<SweepOutcome> {
+    results.sort_by_key(|r| (r.index, rank(r.controller)));
+    let range = cfg.first..cfg.first + cfg.samples;
+    let names = || {
+        let names: Vec<&str> = cfg.controllers.iter().map(|c| c.name.as_str()).collect();
+        names.join(", ")
+    };
+    if let Some(r) = results.iter().find(|r| {
+        !range.contains(&r.index) || !cfg.controllers.iter().any(|c| c.name == r.controller.name)
+    }) {
+        return Err(anyhow!(
+            "the rows have a run of sample {} with {}, not of this sweep (samples {}..{} with {})",
+            r.index,
+            r.controller.name,
+            range.start,
+            range.end,
+            names()
+        ));
+    }
+    if let Some(w) = results
+        .windows(2)
+        .find(|w| w[0].index == w[1].index && w[0].controller.name == w[1].controller.name)
+    {
+        return Err(anyhow!(
+            "the rows have the run of sample {} with {} twice",
+            w[0].index,
+            w[0].controller.name
+        ));
+    }
+    // In range, each once: the rows are complete when there are as many as runs.
+    if (results.len() as u64) < cfg.jobs() {
+        let missing = range
+            .flat_map(|i| cfg.controllers.iter().map(move |c| (i, c)))
+            .find(|(i, c)| {
+                results
+                    .binary_search_by_key(&(*i, rank(c)), |r| (r.index, rank(r.controller)))
+                    .is_err()
+            });
+        if let Some((index, c)) = missing {
+            return Err(anyhow!(
+                "the rows have no run of sample {index} with {}",
+                c.name
+            ));
+        }
+    }
+    if let Some(r) = results
+        .iter()
+        .find(|r| r.parameters != sampling::draw(cfg.seed, r.index, nominal, cfg.spread))
+    {
+        return Err(anyhow!(
+            "the row of sample {} ({}) has parameters that are not the draw of seed {} with spread {}",
+            r.index,
+            r.controller.name,
+            cfg.seed,
+            cfg.spread
+        ));
+    }
+    Ok(SweepOutcome {
+        results,
+        interrupted: false,
+    })
 }
 
 /// Run the sweep; `on_result` sees each result as it arrives (for a progress bar).

@@ -9,7 +9,9 @@ use heli_models::experiment::{Experiment, Flow, Record, Sample};
 use heli_sweep::closed_loop::{self, End};
 use heli_sweep::fmus::FmuPaths;
 use heli_sweep::master::Master;
+use heli_sweep::output::{read_samples, write_samples};
 use heli_sweep::sampling;
+use heli_sweep::summary::{markdown, summarize};
 use heli_sweep::sweep::{self, SampleResult, SweepConfig};
 
 fn paths() -> FmuPaths {
@@ -63,6 +65,7 @@ fn same(a: &[SampleResult], b: &[SampleResult]) -> bool {
 fn config(workers: usize, samples: u64) -> SweepConfig {
     SweepConfig {
         fmus: paths(),
+        first: 0,
         samples,
         spread: 0.2,
         seed: 11,
@@ -95,6 +98,75 @@ fn results_do_not_depend_on_the_number_of_workers() {
         assert_eq!(r.parameters, sampling::draw(11, r.index, &nominal, 0.2));
         assert!(r.end.is_stable());
     }
+}
+
+/// Shards (`--first`) run exactly the samples of the full sweep: their rows, concatenated in
+/// sample order, are the full sweep's samples.csv byte for byte. The rows read back (as a
+/// cluster run gathers them) give the same file and the same summary, and rows missing, twice,
+/// or of another seed are refused.
+#[test]
+fn shards_write_the_rows_of_the_full_sweep() {
+    let stop = AtomicBool::new(false);
+    let full = sweep::run(&config(2, 7), &stop, |_| {}).unwrap();
+    let mut gathered = Vec::new();
+    for (first, samples) in [(0, 3), (3, 1), (4, 3)] {
+        let shard = SweepConfig {
+            first,
+            ..config(1, samples)
+        };
+        let part = sweep::run(&shard, &stop, |_| {}).unwrap();
+        assert_eq!(part.results.len() as u64, 2 * samples);
+        assert!(
+            part.results
+                .iter()
+                .all(|r| (first..first + samples).contains(&r.index))
+        );
+        gathered.extend(part.results);
+    }
+    assert!(same(&full.results, &gathered));
+    let dir = tempfile::tempdir().unwrap();
+    let csv = |name: &str, results: &[SampleResult]| {
+        let path = dir.path().join(name);
+        write_samples(&path, results, 0.5).unwrap();
+        (std::fs::read(&path).unwrap(), path)
+    };
+    let (full_csv, full_path) = csv("full.csv", &full.results);
+    let (shards_csv, _) = csv("shards.csv", &gathered);
+    assert_eq!(full_csv, shards_csv);
+
+    let nominal = Master::new(&paths(), "nominal")
+        .unwrap()
+        .nominal_parameters();
+    let back =
+        sweep::from_rows(&config(2, 7), read_samples(&full_path).unwrap(), &nominal).unwrap();
+    assert_eq!(csv("back.csv", &back.results).0, full_csv);
+    let report = |results: &[SampleResult]| {
+        let s: Vec<_> = config(2, 7)
+            .controllers
+            .iter()
+            .map(|&c| summarize(results, c))
+            .collect();
+        markdown(&s, &nominal, "")
+    };
+    assert_eq!(report(&back.results), report(&full.results));
+
+    let refused = |results: Vec<SampleResult>, cfg: SweepConfig| {
+        sweep::from_rows(&cfg, results, &nominal)
+            .unwrap_err()
+            .to_string()
+    };
+    let mut twice = full.results.clone();
+    twice.push(full.results[5].clone());
+    assert!(refused(twice, config(2, 7)).contains("twice"));
+    let mut missing = full.results.clone();
+    missing.remove(5);
+    let msg = refused(missing, config(2, 7));
+    assert!(msg.contains("no run of sample 2 with lqr"), "{msg}");
+    let other_seed = SweepConfig {
+        seed: 12,
+        ..config(2, 7)
+    };
+    assert!(refused(full.results.clone(), other_seed).contains("seed 12"));
 }
 
 /// Setting the stop flag (what Ctrl-C does) ends the sweep early with the finished runs, each
