@@ -12,6 +12,7 @@
 //!   paper's performance claims on the nonlinear plant, evaluated in process on the plant and
 //!   controller models ([`claims`]);
 //! - the analysis of the paper's printed gains ([`paper_check`]);
+//! - candidates evaluated on many plants, in process or on a Dask cluster ([`evaluation`]);
 //! - storing a design: tuned gains as start values of the controller's model description, a
 //!   parameter set as JSON ([`store`]).
 
@@ -19,6 +20,7 @@ pub mod care;
 pub mod claims;
 pub mod closed_loop;
 pub mod error;
+pub mod evaluation;
 pub mod hinf;
 pub mod linalg;
 pub mod nelder_mead;

@@ -6,10 +6,13 @@
 //! - `--objective claims`: the design that meets the paper's claims on the nonlinear plant
 //!   within the actuator limits (`claims.rs`); `--write-set PATH` stores it as a parameter set;
 //! - `--bench`: evaluations per second of the tuning against scipy + slycot (`bench.rs`);
-//! - `--probe` (hidden): the oracle interface the Python tests drive (`probe.rs`).
+//! - `--probe` (hidden): the oracle interface the Python tests drive (`probe.rs`);
+//! - `evaluate`: candidate parameter sets on many plants, per plant, locally or on a Dask
+//!   cluster (`evaluate.rs`).
 
 mod bench;
 mod claims;
+mod evaluate;
 mod probe;
 
 use std::path::PathBuf;
@@ -88,6 +91,15 @@ struct Cli {
     /// The oracle interface on stdin/stdout, for the tests.
     #[arg(long, hide = true, conflicts_with_all = ["bench", "write", "check_paper", "write_set"])]
     probe: bool,
+    #[command(subcommand)]
+    command: Option<Subcommand>,
+}
+
+#[derive(clap::Subcommand)]
+enum Subcommand {
+    /// Candidate parameter sets on plants [first, first + count) of a plants file: the metrics
+    /// of each run as CSV (docs/design.md); --scheduler runs it on a Dask cluster.
+    Evaluate(evaluate::EvaluateArgs),
 }
 
 /// Default budget of the claims design: evaluations per run, restarts.
@@ -100,6 +112,15 @@ const STEP_DT: f64 = 1e-3;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(Subcommand::Evaluate(args)) = &cli.command {
+        return match evaluate::run(args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("heli_design: error: {e:#}");
+                ExitCode::FAILURE
+            }
+        };
+    }
     // Options that belong to the other objective are usage errors, like clap's own.
     let misplaced = match cli.objective {
         Objective::Robustness => (cli.write_set.is_some() || cli.evaluations.is_some())
