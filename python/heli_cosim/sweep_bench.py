@@ -1,6 +1,7 @@
 """One closed loop of the nominal case on the nonlinear plant (t_stop and h of
 ``experiments/cases.toml``) in the fmpy driver against the Rust master, per controller: seconds
-per run and their ratio.
+per run, per closed-loop step (one communication step of both FMUs: 2 fmi2GetReal, 2 fmi2SetReal,
+2 fmi2DoStep) and their ratio, measured in the same invocation.
 
 The fmpy figure is the mean of ``--repeats`` runs of :func:`heli_cosim.cosim.simulate` (the FMUs
 extracted once beforehand, instantiation included in each run as the driver does it). The Rust
@@ -65,12 +66,19 @@ def main(argv: Sequence[str] | None = None) -> None:
     dist = args.dist.resolve()
     binary = sweep_binary(Path(__file__).resolve().parents[2])
     run = f"{EXPERIMENTS.t_stop:g} s run"
-    print(f"| controller | fmpy driver (s / {run}) | Rust master (s / {run}) | ratio |")
-    print("|---|---|---|---|")
+    steps = round(EXPERIMENTS.t_stop / EXPERIMENTS.step)
+    print(
+        f"| controller | fmpy driver (s / {run}) | Rust master (s / {run}) "
+        f"| fmpy (us / step) | Rust (ns / step) | ratio |"
+    )
+    print("|---|---|---|---|---|---|")
     for name in args.controller or EXPERIMENTS.controller_names:
         py = fmpy_seconds_per_run(dist, name, args.repeats)
         rs = rust_seconds_per_run(binary, dist, name, args.rust_runs)
-        print(f"| {name} | {py:.3f} | {rs:.5f} | {py / rs:.0f} |")
+        print(
+            f"| {name} | {py:.3f} | {rs:.5f} | {py / steps * 1e6:.1f} "
+            f"| {rs / steps * 1e9:.0f} | {py / rs:.0f} |"
+        )
 
 
 if __name__ == "__main__":

@@ -191,6 +191,69 @@ fn closed_loops(c: &mut Criterion) {
     group.finish();
 }
 
+/// The cost of one call through the `fmi` crate against the same call through the raw fmi-sys
+/// binding (dlopen of the same unzipped library, function pointers, no wrapper): fmi2GetReal of
+/// the plant's four outputs, on two initialized instances of the same library. The difference
+/// is the `fmi` crate's own cost per call; the raw figure is the FMU's own cost plus an
+/// indirect call.
+fn per_call(c: &mut Criterion) {
+    use fmi::fmi2::binding;
+    use fmi::traits::FmiImport;
+    let paths = fmu_paths();
+    let mut f = fixture(&paths.plant, StartValues::new());
+    let vrs: Vec<u32> = f
+        .fmu
+        .vrs(heli_models::experiment::MEASUREMENTS)
+        .unwrap()
+        .to_vec();
+    let raw = f.fmu.import.binding("heli_plant").unwrap();
+    let name = c"raw";
+    let guid = std::ffi::CString::new(f.fmu.description.guid.clone()).unwrap();
+    let callbacks = binding::fmi2CallbackFunctions {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+    // SAFETY: the arguments are what fmi2Instantiate expects; the component is freed below,
+    // before `raw` (and the library) go.
+    let component = unsafe {
+        raw.fmi2Instantiate(
+            name.as_ptr(),
+            binding::fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            c"".as_ptr(),
+            &callbacks,
+            0,
+            0,
+        )
+    };
+    assert!(!component.is_null());
+    // SAFETY: a live component of this library.
+    unsafe {
+        assert_eq!(raw.fmi2SetupExperiment(component, 0, 0.0, 0.0, 0, 0.0), 0);
+        assert_eq!(raw.fmi2EnterInitializationMode(component), 0);
+        assert_eq!(raw.fmi2ExitInitializationMode(component), 0);
+    }
+    let mut group = c.benchmark_group("fmi2GetReal_4_values");
+    let mut out = [0.0; 4];
+    group.bench_function("fmi crate (Common::get_real)", |b| {
+        b.iter(|| Common::get_real(&mut f.instance, black_box(&vrs), &mut out).unwrap())
+    });
+    group.bench_function("raw fmi-sys binding", |b| {
+        b.iter(|| {
+            // SAFETY: a live component, arrays of 4.
+            let status =
+                unsafe { raw.fmi2GetReal(component, black_box(vrs.as_ptr()), 4, out.as_mut_ptr()) };
+            assert_eq!(status, 0);
+        })
+    });
+    group.finish();
+    // SAFETY: freed once; no call follows.
+    unsafe { raw.fmi2FreeInstance(component) };
+}
+
 /// The floor of the model: what a step costs without any FMI layer.
 fn floor(c: &mut Criterion) {
     let p = HeliParams::PAPER;
@@ -220,5 +283,12 @@ fn floor(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, plant_steps, controller_steps, closed_loops, floor);
+criterion_group!(
+    benches,
+    plant_steps,
+    controller_steps,
+    closed_loops,
+    per_call,
+    floor
+);
 criterion_main!(benches);
