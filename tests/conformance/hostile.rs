@@ -813,14 +813,17 @@ fn every_function_rejects_a_pointer_to_unreadable_memory() {
 }
 
 /// Freeing an instance twice, after a new instance was created (which may get the freed
-/// memory), must not free or disturb the new instance; calls on the freed handle are errors.
+/// memory), must not free or disturb the new instance; calls on the freed handle are errors,
+/// also the first call after the free on the thread whose last call used that instance.
 #[test]
 fn a_freed_instance_handle_does_not_alias_a_newer_instance() {
     for fmu in fmu::all() {
         let d = &fmu.description;
         let old = fmu.instance("old");
         let stale = old.c;
+        assert_eq!(unsafe { fmu.lib.fmi2Reset(stale) }, OK);
         old.free();
+        assert_eq!(unsafe { fmu.lib.fmi2Reset(stale) }, ERROR);
         let newer = drive(fmu, State::StepComplete, "newer").expect("initialized");
         unsafe {
             assert_eq!(

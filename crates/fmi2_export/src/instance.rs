@@ -104,14 +104,14 @@ impl<M: Model> Instance<M> {
     #[inline]
     fn lookup(&self, vr: u32, expected: &[VarKind]) -> Result<&'static VariableInfo, Fmi2Error> {
         let info = M::info();
-        // ok_or_else: the error is built only for an unknown reference (every value of every
-        // get and set passes here).
-        let v = info
-            .variable(vr)
-            .ok_or_else(|| Fmi2Error::UnknownValueReference {
+        // The error is built only for an unknown reference (every value of every get and set
+        // passes here).
+        let Some(v) = info.variable(vr) else {
+            return Err(Fmi2Error::UnknownValueReference {
                 vr,
                 model: info.model_identifier,
-            })?;
+            });
+        };
         if !expected.contains(&v.kind) {
             return Err(Fmi2Error::WrongType {
                 vr,

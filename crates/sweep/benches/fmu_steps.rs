@@ -5,9 +5,13 @@
 //! Each FMU-level measurement runs blocks of one 10 s run (10,000 steps of 1 ms) from a freshly
 //! initialized instance; only the doStep loop is timed (reset and initialization are not).
 //! Run with `cargo bench -p heli_sweep` (or `cargo xtask bench`); FMUs from `dist/`.
+//!
+//! Every figure is the CPU time of the benchmarking thread (`CLOCK_THREAD_CPUTIME_ID`), not
+//! wall time: on a shared machine a loaded core stretches wall time by the share other
+//! processes take, CPU time much less.
 
 use std::hint::black_box;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
@@ -25,6 +29,27 @@ use heli_sweep::master::Master;
 use nalgebra::SVector;
 
 const H: f64 = 1e-3;
+
+/// CPU time used by this thread so far.
+fn cpu_now() -> Duration {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid clock id and a valid out pointer.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
+    Duration::new(t.tv_sec as u64, t.tv_nsec as u32)
+}
+
+/// `iters` calls of `f`, timed in thread CPU time (for `Bencher::iter_custom`).
+fn cpu_time<R>(iters: u64, mut f: impl FnMut() -> R) -> Duration {
+    let t0 = cpu_now();
+    for _ in 0..iters {
+        black_box(f());
+    }
+    cpu_now() - t0
+}
 const BLOCK: usize = 10_000;
 
 fn fmu_paths() -> FmuPaths {
@@ -95,7 +120,7 @@ fn time_steps(f: &mut Fixture, inputs: &[(u32, f64)], steps: Steps<'_>, iters: u
         init(f, false);
         Common::set_real(&mut f.instance, &vrs, &values).unwrap();
         let n = (iters - done).min(BLOCK as u64) as usize;
-        let t0 = Instant::now();
+        let t0 = cpu_now();
         match steps {
             Steps::Equal(h) => {
                 let mut t = 0.0;
@@ -110,7 +135,7 @@ fn time_steps(f: &mut Fixture, inputs: &[(u32, f64)], steps: Steps<'_>, iters: u
                 }
             }
         }
-        total += t0.elapsed();
+        total += cpu_now() - t0;
         done += n as u64;
     }
     total
@@ -185,7 +210,11 @@ fn closed_loops(c: &mut Criterion) {
         let mut exp = Experiment::named("nominal", "nonlinear", name).unwrap();
         exp.parameters = nominal;
         group.bench_function(name, |b| {
-            b.iter(|| closed_loop::run(&mut master, &exp, &mut recorder).unwrap())
+            b.iter_custom(|n| {
+                cpu_time(n, || {
+                    closed_loop::run(&mut master, &exp, &mut recorder).unwrap()
+                })
+            })
         });
     }
     group.finish();
@@ -239,14 +268,21 @@ fn per_call(c: &mut Criterion) {
     let mut group = c.benchmark_group("fmi2GetReal_4_values");
     let mut out = [0.0; 4];
     group.bench_function("fmi crate (Common::get_real)", |b| {
-        b.iter(|| Common::get_real(&mut f.instance, black_box(&vrs), &mut out).unwrap())
+        b.iter_custom(|n| {
+            cpu_time(n, || {
+                Common::get_real(&mut f.instance, black_box(&vrs), &mut out).unwrap()
+            })
+        })
     });
     group.bench_function("raw fmi-sys binding", |b| {
-        b.iter(|| {
-            // SAFETY: a live component, arrays of 4.
-            let status =
-                unsafe { raw.fmi2GetReal(component, black_box(vrs.as_ptr()), 4, out.as_mut_ptr()) };
-            assert_eq!(status, 0);
+        b.iter_custom(|n| {
+            cpu_time(n, || {
+                // SAFETY: a live component, arrays of 4.
+                let status = unsafe {
+                    raw.fmi2GetReal(component, black_box(vrs.as_ptr()), 4, out.as_mut_ptr())
+                };
+                assert_eq!(status, 0);
+            })
         })
     });
     group.finish();
@@ -261,11 +297,22 @@ fn floor(c: &mut Criterion) {
     let x = [0.3, 0.2, 0.5, -0.4];
     let u = [13.0, -3.3];
     group.bench_function("nonlinear_rhs", |b| {
-        b.iter(|| nonlinear_rhs(black_box(&p), black_box(&x), black_box(u)))
+        b.iter_custom(|n| {
+            cpu_time(n, || {
+                nonlinear_rhs(black_box(&p), black_box(&x), black_box(u))
+            })
+        })
     });
     group.bench_function("rk4_step_1ms (4 rhs)", |b| {
-        b.iter(|| {
-            heli_models::ode::integrate(|x| nonlinear_rhs(&p, x, u), black_box(&x), black_box(H), H)
+        b.iter_custom(|n| {
+            cpu_time(n, || {
+                heli_models::ode::integrate(
+                    |x| nonlinear_rhs(&p, x, u),
+                    black_box(&x),
+                    black_box(H),
+                    H,
+                )
+            })
         })
     });
     let params = Controller::new().params();
@@ -275,10 +322,18 @@ fn floor(c: &mut Criterion) {
     let s = SVector::<f64, 8>::from_fn(|i, _| 0.1 * i as f64);
     let w = SVector::<f64, 4>::new(1.0, 1.0, 0.5, 0.5);
     group.bench_function("controller_exact_step (phi s + gamma w)", |b| {
-        b.iter(|| black_box(&d.phi) * black_box(&s) + black_box(&d.gamma) * black_box(&w))
+        b.iter_custom(|n| {
+            cpu_time(n, || {
+                black_box(&d.phi) * black_box(&s) + black_box(&d.gamma) * black_box(&w)
+            })
+        })
     });
     group.bench_function("controller_discretization (12x12 expm)", |b| {
-        b.iter(|| Discretization::new(black_box(&fm), black_box(&gm), black_box(H)).unwrap())
+        b.iter_custom(|n| {
+            cpu_time(n, || {
+                Discretization::new(black_box(&fm), black_box(&gm), black_box(H)).unwrap()
+            })
+        })
     });
     group.finish();
 }
