@@ -330,7 +330,15 @@ fn sweep_command(cfg: &SweepConfig, out: &Path) -> Result<()> {
     // The rows are written as the runs finish (in row order), not held until the end.
     let mut rows = SamplesWriter::create(&samples_csv, cfg.t_stop)?;
     let t0 = Instant::now();
-    let outcome = sweep::run_streaming(cfg, &stop, |_| bar.inc(1), |r| rows.row(r))?;
+    let outcome = match sweep::run_streaming(cfg, &stop, |_| bar.inc(1), |r| rows.row(r)) {
+        Ok(outcome) => outcome,
+        Err(e) => {
+            // A failed sweep leaves no samples.csv behind (as when it was written at the end).
+            drop(rows);
+            let _ = std::fs::remove_file(&samples_csv);
+            return Err(e);
+        }
+    };
     let wall = t0.elapsed().as_secs_f64();
     rows.finish()?;
     bar.finish_and_clear();
