@@ -157,9 +157,14 @@ impl HinfSolver {
         self.bbt = &self.b * self.b.transpose();
         self.ctc = self.c.tr_mul(&self.c);
         self.x.resize(n * m, Complex::new(0.0, 0.0));
-        self.g = DMatrix::zeros(p, m);
-        self.h = DMatrix::zeros(2 * n, 2 * n);
-        self.w = DMatrix::zeros(2 * n, 2 * n);
+        // Buffers are overwritten before every use: keep them when the sizes repeat.
+        if self.g.shape() != (p, m) {
+            self.g = DMatrix::zeros(p, m);
+        }
+        if self.h.shape() != (2 * n, 2 * n) {
+            self.h = DMatrix::zeros(2 * n, 2 * n);
+            self.w = DMatrix::zeros(2 * n, 2 * n);
+        }
         self.v.resize(n, 0.0);
         self.dots.resize(2 * n, 0.0);
         Ok(&self.poles)
