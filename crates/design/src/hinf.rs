@@ -710,7 +710,7 @@ fn dense_crossing_frequencies(h: &DMatrix<f64>) -> Result<Vec<f64>, DesignError>
 /// probe, up to 2 `rel_tol` below the norm), nalgebra's Schur form of the 2n x 2n Hamiltonian.
 /// It is kept bit for bit because the documented robustness tuning (`cargo xtask design`,
 /// J = 1.115177) follows a Nelder-Mead path that depends on these values to the last bit
-/// (docs/design.md, "Why the Rust and scipy searches differ"); [`HinfSolver`] is the
+/// (docs/design.md, "Why the Rust and scipy searches differed"); [`HinfSolver`] is the
 /// H-infinity norm everywhere else.
 pub fn hinf_norm_with_poles(
     sys: &StateSpace,

@@ -5,7 +5,7 @@
 //! Bruinsma-Steinbuch H-infinity norm (warm-started, stopping early where Nelder-Mead only
 //! compares; see `heli_design::tuning::Evaluator`), Python (`heli_cosim.design_oracle bench`)
 //! with scipy's Nelder-Mead and slycot's `ab13dd`. The runs take different paths (see
-//! docs/design.md, "Why Rust and scipy end at different J"), so the figure compared is
+//! docs/design.md, "Why the Rust and scipy searches differed"), so the figure compared is
 //! evaluations per second; the Python runs first, then the Rust, in the same process tree.
 
 use std::path::PathBuf;
