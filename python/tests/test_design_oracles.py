@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 import scipy.linalg
+import scipy.optimize
 
 from heli_cosim import design_oracle as do
 from heli_cosim.rust_binaries import design_binary
@@ -323,3 +324,31 @@ def test_each_evaluation_of_the_search_agrees_with_slycot(probe: Probe) -> None:
         g = s.c @ np.linalg.solve(1j * w_peak * np.eye(n) - s.a, s.b) + s.d
         assert abs(np.linalg.norm(g, 2) - j_rust) <= 1e-12 * j_rust
     assert worst <= 1e-9, worst
+
+
+def test_rust_and_scipy_searches_visit_the_same_points(probe: Probe) -> None:
+    # With values that agree to rounding, the Rust fminsearch and scipy's Nelder-Mead take the
+    # same path from the same start: each of the first 600 points the Rust search evaluates in
+    # full is (to 1e-11, relative) one of the first 800 that scipy evaluates. (Over the whole
+    # 4,800-evaluation run the drift stays below 1e-11 and both end at the same J; see
+    # docs/design.md.)
+    out = probe("path 1 initial")
+    rows = values(out[0])
+    count = int(rows[0])
+    rust = rows[1:].reshape(count, 26)[:600, 2:]
+    x0 = values(out[1])[1:]
+    plant = do.heli_matrices()
+    seen: list[Array] = []
+
+    def f(x: Array) -> float:
+        seen.append(x.copy())
+        return do.objective(x, plant)
+
+    scipy.optimize.minimize(f, x0, method="Nelder-Mead",
+                            options={"maxfev": 800, "maxiter": 800, "xatol": 1e-4,
+                                     "fatol": 1e-4, "initial_simplex": do.fminsearch_simplex(x0),
+                                     "adaptive": False})
+    visited = np.array(seen)
+    for r in rust:
+        d = np.min(np.max(np.abs(visited - r), axis=1)) / (1.0 + np.max(np.abs(r)))
+        assert d <= 1e-11, d
