@@ -157,9 +157,14 @@ impl HinfSolver {
         self.bbt = &self.b * self.b.transpose();
         self.ctc = self.c.tr_mul(&self.c);
         self.x.resize(n * m, Complex::new(0.0, 0.0));
-        self.g = DMatrix::zeros(p, m);
-        self.h = DMatrix::zeros(2 * n, 2 * n);
-        self.w = DMatrix::zeros(2 * n, 2 * n);
+        // Buffers are overwritten before every use: keep them when the sizes repeat.
+        if self.g.shape() != (p, m) {
+            self.g = DMatrix::zeros(p, m);
+        }
+        if self.h.shape() != (2 * n, 2 * n) {
+            self.h = DMatrix::zeros(2 * n, 2 * n);
+            self.w = DMatrix::zeros(2 * n, 2 * n);
+        }
         self.v.resize(n, 0.0);
         self.dots.resize(2 * n, 0.0);
         Ok(&self.poles)
@@ -705,7 +710,7 @@ fn dense_crossing_frequencies(h: &DMatrix<f64>) -> Result<Vec<f64>, DesignError>
 /// probe, up to 2 `rel_tol` below the norm), nalgebra's Schur form of the 2n x 2n Hamiltonian.
 /// It is kept bit for bit because the documented robustness tuning (`cargo xtask design`,
 /// J = 1.115177) follows a Nelder-Mead path that depends on these values to the last bit
-/// (docs/design.md, "Why the Rust and scipy searches differ"); [`HinfSolver`] is the
+/// (docs/design.md, "Why the Rust and scipy searches differed"); [`HinfSolver`] is the
 /// H-infinity norm everywhere else.
 pub fn hinf_norm_with_poles(
     sys: &StateSpace,
