@@ -32,6 +32,7 @@
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/><DisplayUnit name="deg" factor="57.29577951308232"/></Unit>
     <Unit name="rad/s"><BaseUnit s="-1" rad="1"/><DisplayUnit name="deg/s" factor="57.29577951308232"/></Unit>
+    <Unit name="rad/s2"><BaseUnit s="-2" rad="1"/><DisplayUnit name="deg/s2" factor="57.29577951308232"/></Unit>
     <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
     <Unit name="N.m/V"><BaseUnit s="-1" A="1"/></Unit>
     <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
@@ -72,10 +73,10 @@
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <ScalarVariable name="pitch_rate" valueReference="12" causality="output" variability="continuous" initial="calculated" description="Pitch rate d(theta)/dt">
-      <Real unit="rad/s" displayUnit="deg/s"/>
+      <Real unit="rad/s" displayUnit="deg/s" derivative="5"/>
     </ScalarVariable>
     <ScalarVariable name="yaw_rate" valueReference="13" causality="output" variability="continuous" initial="calculated" description="Yaw rate d(psi)/dt">
-      <Real unit="rad/s" displayUnit="deg/s"/>
+      <Real unit="rad/s" displayUnit="deg/s" derivative="6"/>
     </ScalarVariable>
     <!-- physical parameters (defaults: the paper's eq. 9) -->
     <ScalarVariable name="K_pp" valueReference="20" causality="parameter" variability="fixed" initial="exact" description="Pitch torque per volt of the pitch motor">
@@ -137,20 +138,35 @@
     <ScalarVariable name="saturation" valueReference="41" causality="parameter" variability="fixed" initial="exact" description="Clamp the commanded voltages to +-V_p_max, +-V_y_max before the disturbance is added">
       <Boolean start="false"/>
     </ScalarVariable>
+    <!-- state derivatives (the continuous states are pitch, yaw, pitch_rate, yaw_rate) -->
+    <ScalarVariable name="pitch_acc" valueReference="60" causality="local" variability="continuous" initial="calculated" description="Pitch acceleration d(pitch_rate)/dt">
+      <Real unit="rad/s2" displayUnit="deg/s2" derivative="7"/>
+    </ScalarVariable>
+    <ScalarVariable name="yaw_acc" valueReference="61" causality="local" variability="continuous" initial="calculated" description="Yaw acceleration d(yaw_rate)/dt">
+      <Real unit="rad/s2" displayUnit="deg/s2" derivative="8"/>
+    </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
     <Outputs>
-      <Unknown index="5" dependencies=""/>
-      <Unknown index="6" dependencies=""/>
-      <Unknown index="7" dependencies=""/>
-      <Unknown index="8" dependencies=""/>
+      <Unknown index="5" dependencies="5"/>
+      <Unknown index="6" dependencies="6"/>
+      <Unknown index="7" dependencies="7"/>
+      <Unknown index="8" dependencies="8"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="7" dependencies="7"/>
+      <Unknown index="8" dependencies="8"/>
+      <Unknown index="28" dependencies="1 2 3 4 5 7 8"/>
+      <Unknown index="29" dependencies="1 2 3 4 5 7 8"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="5" dependencies="20"/>
       <Unknown index="6" dependencies="21"/>
       <Unknown index="7" dependencies="22"/>
       <Unknown index="8" dependencies="23"/>
+      <Unknown index="28" dependencies="1 2 3 4 9 10 13 15 17 18 19 20 22 23 24 25 26 27"/>
+      <Unknown index="29" dependencies="1 2 3 4 11 12 14 16 17 18 20 22 23 24 25 26 27"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

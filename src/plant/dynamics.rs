@@ -24,6 +24,104 @@
 
 use crate::params::HeliParams;
 
+/// Partial derivatives of x' = f(x, u) at one point: `a[i][j]` = df_i/dx_j, `b[i][k]` =
+/// df_i/du_k (u the effective voltages).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jacobian {
+    pub a: [[f64; 4]; 4],
+    pub b: [[f64; 2]; 4],
+}
+
+/// x' = f(x, u): the one derivative function of the plant, the nonlinear model or (`linear`)
+/// the linear design model. Model Exchange exposes it; the Co-Simulation step integrates it
+/// (RK4 substeps of the nonlinear model, the exact solution of the linear one).
+#[inline]
+pub fn rhs(p: &HeliParams, x: &[f64; 4], u: [f64; 2], linear: bool) -> [f64; 4] {
+    if linear {
+        linear_rhs(p, x, u)
+    } else {
+        nonlinear_rhs(p, x, u)
+    }
+}
+
+/// The linear model axis by axis as x'' = -a x' + b: (a, b) of pitch and of yaw, the
+/// coefficients both [`linear_rhs`] and the exact step [`linear_step`] use.
+fn linear_axes(p: &HeliParams, u: [f64; 2]) -> [(f64, f64); 2] {
+    let (j_tp, j_ty) = (p.j_tp(), p.j_ty());
+    [
+        (p.b_p / j_tp, (p.k_pp * u[0] + p.k_py * u[1]) / j_tp),
+        (p.b_y / j_ty, (p.k_yp * u[0] + p.k_yy * u[1]) / j_ty),
+    ]
+}
+
+/// x' = f(x, u) of the linear design model.
+pub fn linear_rhs(p: &HeliParams, x: &[f64; 4], u: [f64; 2]) -> [f64; 4] {
+    let [(a_p, b_p), (a_y, b_y)] = linear_axes(p, u);
+    [x[2], x[3], -a_p * x[2] + b_p, -a_y * x[3] + b_y]
+}
+
+/// The analytic Jacobian of [`rhs`] at (x, u).
+pub fn jacobian(p: &HeliParams, x: &[f64; 4], u: [f64; 2], linear: bool) -> Jacobian {
+    if linear {
+        // The linear design model's own matrices (`linear_model.rs`): the Jacobian of
+        // `linear_rhs` at every point.
+        let m = super::linear_model::linear_design_model(p);
+        let mut jac = Jacobian {
+            a: [[0.0; 4]; 4],
+            b: [[0.0; 2]; 4],
+        };
+        for i in 0..4 {
+            for j in 0..4 {
+                jac.a[i][j] = m.a[(i, j)];
+            }
+            for k in 0..2 {
+                jac.b[i][k] = m.b[(i, k)];
+            }
+        }
+        jac
+    } else {
+        nonlinear_jacobian(p, x, u)
+    }
+}
+
+/// The analytic Jacobian of [`nonlinear_rhs`], differentiated by hand from its formulas.
+fn nonlinear_jacobian(p: &HeliParams, x: &[f64; 4], u: [f64; 2]) -> Jacobian {
+    let [theta, _psi, theta_dot, psi_dot] = *x;
+    let (s, c) = theta.sin_cos();
+    let ml2 = p.m * p.l * p.l;
+    let j_tp = p.j_p + ml2;
+    // Yaw: psi'' = N / D with D = J_y + m l^2 cos^2(theta), dD/dtheta = -2 m l^2 s c.
+    let d = p.j_y + ml2 * c * c;
+    let n =
+        p.k_yp * u[0] + p.k_yy * u[1] - p.b_y * psi_dot + 2.0 * ml2 * s * c * theta_dot * psi_dot;
+    // d(s c)/dtheta = c^2 - s^2.
+    let dsc = c * c - s * s;
+    Jacobian {
+        a: [
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+            [
+                (-ml2 * dsc * psi_dot * psi_dot + p.m * p.g * p.l * s) / j_tp,
+                0.0,
+                -p.b_p / j_tp,
+                -2.0 * ml2 * s * c * psi_dot / j_tp,
+            ],
+            [
+                2.0 * ml2 * dsc * theta_dot * psi_dot / d + n * 2.0 * ml2 * s * c / (d * d),
+                0.0,
+                2.0 * ml2 * s * c * psi_dot / d,
+                (-p.b_y + 2.0 * ml2 * s * c * theta_dot) / d,
+            ],
+        ],
+        b: [
+            [0.0, 0.0],
+            [0.0, 0.0],
+            [p.k_pp / j_tp, p.k_py / j_tp],
+            [p.k_yp / d, p.k_yy / d],
+        ],
+    }
+}
+
 /// x' = f(x, u) of the nonlinear model.
 #[inline]
 pub fn nonlinear_rhs(p: &HeliParams, x: &[f64; 4], u: [f64; 2]) -> [f64; 4] {
@@ -73,23 +171,12 @@ fn linear_axis(x0: f64, v0: f64, a: f64, b: f64, h: f64) -> (f64, f64) {
     (x, v)
 }
 
-/// Exact step of the linear model over `h` with the input held.
+/// Exact step of the linear model over `h` with the input held: the exact solution of
+/// [`linear_rhs`] (the same coefficients).
 pub fn linear_step(p: &HeliParams, x: &[f64; 4], u: [f64; 2], h: f64) -> [f64; 4] {
-    let (j_tp, j_ty) = (p.j_tp(), p.j_ty());
-    let (theta, theta_dot) = linear_axis(
-        x[0],
-        x[2],
-        p.b_p / j_tp,
-        (p.k_pp * u[0] + p.k_py * u[1]) / j_tp,
-        h,
-    );
-    let (psi, psi_dot) = linear_axis(
-        x[1],
-        x[3],
-        p.b_y / j_ty,
-        (p.k_yp * u[0] + p.k_yy * u[1]) / j_ty,
-        h,
-    );
+    let [(a_p, b_p), (a_y, b_y)] = linear_axes(p, u);
+    let (theta, theta_dot) = linear_axis(x[0], x[2], a_p, b_p, h);
+    let (psi, psi_dot) = linear_axis(x[1], x[3], a_y, b_y, h);
     [theta, psi, theta_dot, psi_dot]
 }
 

@@ -1,7 +1,24 @@
-//! The FMI 2.0 Co-Simulation calling-sequence state machine (standard, section 4.2.4): the
-//! states an instance can be in, and for each function the states it may be called in. This
-//! table is the only place the calling sequence is defined; `Instance` consults it on entry to
-//! every function.
+//! The FMI 2.0 calling-sequence state machines of Co-Simulation (standard, section 4.2.4) and
+//! Model Exchange (section 3.2.3): the states an instance can be in, and for each function and
+//! interface the states it may be called in. This table is the only place the calling sequence
+//! is defined; `Instance` consults it on entry to every function. An instance's interface is
+//! fixed by the `fmuType` of `fmi2Instantiate`.
+
+/// The interface an instance was instantiated for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    ModelExchange,
+    CoSimulation,
+}
+
+impl Interface {
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::ModelExchange => "Model Exchange",
+            Interface::CoSimulation => "Co-Simulation",
+        }
+    }
+}
 
 /// State of one instance. The numeric codes are part of the serialized FMU-state format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -18,10 +35,14 @@ pub enum CallingState {
     Error = 7,
     /// Entered after an internal failure (a caught panic). Only `fmi2FreeInstance` is allowed.
     Fatal = 8,
+    /// Model Exchange: after initialization and after fmi2EnterEventMode.
+    EventMode = 9,
+    /// Model Exchange: after fmi2EnterContinuousTimeMode, while the importer integrates.
+    ContinuousTimeMode = 10,
 }
 
 impl CallingState {
-    pub const ALL: [CallingState; 8] = [
+    pub const ALL: [CallingState; 10] = [
         CallingState::Instantiated,
         CallingState::InitializationMode,
         CallingState::StepComplete,
@@ -30,6 +51,8 @@ impl CallingState {
         CallingState::Terminated,
         CallingState::Error,
         CallingState::Fatal,
+        CallingState::EventMode,
+        CallingState::ContinuousTimeMode,
     ];
 
     pub fn from_code(code: u8) -> Option<CallingState> {
@@ -46,6 +69,18 @@ impl CallingState {
             CallingState::Terminated => "Terminated",
             CallingState::Error => "Error",
             CallingState::Fatal => "Fatal",
+            CallingState::EventMode => "EventMode",
+            CallingState::ContinuousTimeMode => "ContinuousTimeMode",
+        }
+    }
+
+    /// Can an instance of `interface` be in this state? (Checked when an FMU state is
+    /// deserialized: a Co-Simulation state cannot be restored into a Model Exchange instance.)
+    pub fn belongs_to(self, interface: Interface) -> bool {
+        match self {
+            StepComplete | StepFailed | StepCanceled => interface == Interface::CoSimulation,
+            EventMode | ContinuousTimeMode => interface == Interface::ModelExchange,
+            _ => true,
         }
     }
 
@@ -72,17 +107,31 @@ impl StateSet {
     pub fn contains(self, state: CallingState) -> bool {
         self.0 & state.bit() != 0
     }
+
+    /// The states of this set an instance of `interface` can be in.
+    fn only(self, interface: Interface) -> StateSet {
+        let mut bits = 0;
+        for s in CallingState::ALL {
+            if s.belongs_to(interface) {
+                bits |= s.bit();
+            }
+        }
+        StateSet(self.0 & bits)
+    }
 }
 
 use CallingState::*;
 
-/// Every state in which the instance exists and is not broken.
+/// Every state in which the instance exists and is not broken (a state of the other
+/// interface never occurs, so one set serves both).
 const ALIVE: StateSet = StateSet::of(&[
     Instantiated,
     InitializationMode,
     StepComplete,
     StepFailed,
     StepCanceled,
+    EventMode,
+    ContinuousTimeMode,
     Terminated,
     Error,
 ]);
@@ -91,10 +140,15 @@ const READABLE: StateSet = StateSet::of(&[
     StepComplete,
     StepFailed,
     StepCanceled,
+    EventMode,
+    ContinuousTimeMode,
     Terminated,
     Error,
 ]);
 const STATUS_QUERY: StateSet = StateSet::of(&[StepComplete, StepFailed, Terminated]);
+/// Model Exchange, section 3.2.3: fmi2GetDerivatives and fmi2GetNominalsOfContinuousStates
+/// are not available during initialization; the other readers are.
+const ME_DERIVATIVES: StateSet = StateSet::of(&[EventMode, ContinuousTimeMode, Terminated, Error]);
 
 /// The FMI functions that take an instance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -130,6 +184,16 @@ pub enum Function {
     GetIntegerStatus,
     GetBooleanStatus,
     GetStringStatus,
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    GetDerivatives,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetNominalsOfContinuousStates,
 }
 
 impl Function {
@@ -166,18 +230,61 @@ impl Function {
             Function::GetIntegerStatus => "fmi2GetIntegerStatus",
             Function::GetBooleanStatus => "fmi2GetBooleanStatus",
             Function::GetStringStatus => "fmi2GetStringStatus",
+            Function::EnterEventMode => "fmi2EnterEventMode",
+            Function::NewDiscreteStates => "fmi2NewDiscreteStates",
+            Function::EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode",
+            Function::CompletedIntegratorStep => "fmi2CompletedIntegratorStep",
+            Function::SetTime => "fmi2SetTime",
+            Function::SetContinuousStates => "fmi2SetContinuousStates",
+            Function::GetDerivatives => "fmi2GetDerivatives",
+            Function::GetEventIndicators => "fmi2GetEventIndicators",
+            Function::GetContinuousStates => "fmi2GetContinuousStates",
+            Function::GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
         }
     }
 
-    /// The states in which the standard allows this function.
-    pub fn allowed_in(self) -> StateSet {
+    /// The interface this function belongs to (None: common to both).
+    pub fn interface(self) -> Option<Interface> {
         match self {
+            Function::SetRealInputDerivatives
+            | Function::GetRealOutputDerivatives
+            | Function::DoStep
+            | Function::CancelStep
+            | Function::GetStatus
+            | Function::GetRealStatus
+            | Function::GetIntegerStatus
+            | Function::GetBooleanStatus
+            | Function::GetStringStatus => Some(Interface::CoSimulation),
+            Function::EnterEventMode
+            | Function::NewDiscreteStates
+            | Function::EnterContinuousTimeMode
+            | Function::CompletedIntegratorStep
+            | Function::SetTime
+            | Function::SetContinuousStates
+            | Function::GetDerivatives
+            | Function::GetEventIndicators
+            | Function::GetContinuousStates
+            | Function::GetNominalsOfContinuousStates => Some(Interface::ModelExchange),
+            _ => None,
+        }
+    }
+
+    /// The states in which the standard allows this function for an instance of `interface`
+    /// (empty for a function of the other interface).
+    pub fn allowed_in(self, interface: Interface) -> StateSet {
+        if self.interface().is_some_and(|i| i != interface) {
+            return StateSet::of(&[]);
+        }
+        let me = interface == Interface::ModelExchange;
+        let states = match self {
             Function::FreeInstance => StateSet::of(&CallingState::ALL),
             Function::SetDebugLogging | Function::Reset => ALIVE,
             Function::SetupExperiment | Function::EnterInitializationMode => {
                 StateSet::of(&[Instantiated])
             }
             Function::ExitInitializationMode => StateSet::of(&[InitializationMode]),
+            // Section 3.2.3: from Event Mode or Continuous-Time Mode.
+            Function::Terminate if me => StateSet::of(&[EventMode, ContinuousTimeMode]),
             // FMI 2.0, section 4.2.4: not from stepCanceled (only fmi2Reset or fmi2FreeInstance).
             Function::Terminate => StateSet::of(&[StepComplete, StepFailed]),
             Function::GetReal
@@ -186,6 +293,20 @@ impl Function {
             | Function::GetString
             | Function::GetDirectionalDerivative
             | Function::GetRealOutputDerivatives => READABLE,
+            // Which variables may be set in which state is `Instance::settable`'s business.
+            Function::SetReal
+            | Function::SetInteger
+            | Function::SetBoolean
+            | Function::SetString
+                if me =>
+            {
+                StateSet::of(&[
+                    Instantiated,
+                    InitializationMode,
+                    EventMode,
+                    ContinuousTimeMode,
+                ])
+            }
             Function::SetReal
             | Function::SetInteger
             | Function::SetBoolean
@@ -207,7 +328,32 @@ impl Function {
             | Function::GetIntegerStatus
             | Function::GetBooleanStatus
             | Function::GetStringStatus => STATUS_QUERY,
-        }
+            Function::EnterEventMode | Function::SetTime => {
+                StateSet::of(&[EventMode, ContinuousTimeMode])
+            }
+            Function::NewDiscreteStates | Function::EnterContinuousTimeMode => {
+                StateSet::of(&[EventMode])
+            }
+            Function::CompletedIntegratorStep | Function::SetContinuousStates => {
+                StateSet::of(&[ContinuousTimeMode])
+            }
+            Function::GetEventIndicators | Function::GetContinuousStates => StateSet::of(&[
+                InitializationMode,
+                EventMode,
+                ContinuousTimeMode,
+                Terminated,
+                Error,
+            ]),
+            Function::GetDerivatives => ME_DERIVATIVES,
+            Function::GetNominalsOfContinuousStates => StateSet::of(&[
+                Instantiated,
+                EventMode,
+                ContinuousTimeMode,
+                Terminated,
+                Error,
+            ]),
+        };
+        states.only(interface)
     }
 }
 
@@ -221,13 +367,125 @@ mod tests {
             assert_eq!(CallingState::from_code(s as u8), Some(s));
         }
         assert_eq!(CallingState::from_code(0), None);
-        assert_eq!(CallingState::from_code(9), None);
+        assert_eq!(CallingState::from_code(11), None);
     }
 
     #[test]
     fn do_step_only_after_initialization() {
         for s in CallingState::ALL {
-            assert_eq!(Function::DoStep.allowed_in().contains(s), s == StepComplete);
+            assert_eq!(
+                Function::DoStep
+                    .allowed_in(Interface::CoSimulation)
+                    .contains(s),
+                s == StepComplete
+            );
+            assert!(
+                !Function::DoStep
+                    .allowed_in(Interface::ModelExchange)
+                    .contains(s)
+            );
         }
+    }
+
+    #[test]
+    fn every_allowed_state_belongs_to_the_interface() {
+        use Function::*;
+        let all = [
+            SetDebugLogging,
+            FreeInstance,
+            SetupExperiment,
+            EnterInitializationMode,
+            ExitInitializationMode,
+            Terminate,
+            Reset,
+            GetReal,
+            GetInteger,
+            GetBoolean,
+            GetString,
+            SetReal,
+            SetInteger,
+            SetBoolean,
+            SetString,
+            GetFMUstate,
+            SetFMUstate,
+            FreeFMUstate,
+            SerializedFMUstateSize,
+            SerializeFMUstate,
+            DeSerializeFMUstate,
+            GetDirectionalDerivative,
+            SetRealInputDerivatives,
+            GetRealOutputDerivatives,
+            DoStep,
+            CancelStep,
+            GetStatus,
+            GetRealStatus,
+            GetIntegerStatus,
+            GetBooleanStatus,
+            GetStringStatus,
+            EnterEventMode,
+            NewDiscreteStates,
+            EnterContinuousTimeMode,
+            CompletedIntegratorStep,
+            SetTime,
+            SetContinuousStates,
+            GetDerivatives,
+            GetEventIndicators,
+            GetContinuousStates,
+            GetNominalsOfContinuousStates,
+        ];
+        for interface in [Interface::ModelExchange, Interface::CoSimulation] {
+            for f in all {
+                for s in CallingState::ALL {
+                    if f.allowed_in(interface).contains(s) && f != FreeInstance {
+                        assert!(s.belongs_to(interface), "{} in {}", f.name(), s.name());
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn model_exchange_sequence() {
+        let me = Interface::ModelExchange;
+        assert!(
+            Function::ExitInitializationMode
+                .allowed_in(me)
+                .contains(InitializationMode)
+        );
+        assert!(
+            Function::SetContinuousStates
+                .allowed_in(me)
+                .contains(ContinuousTimeMode)
+        );
+        assert!(
+            !Function::SetContinuousStates
+                .allowed_in(me)
+                .contains(EventMode)
+        );
+        assert!(
+            Function::NewDiscreteStates
+                .allowed_in(me)
+                .contains(EventMode)
+        );
+        assert!(
+            !Function::GetDerivatives
+                .allowed_in(me)
+                .contains(InitializationMode)
+        );
+        assert!(
+            Function::GetNominalsOfContinuousStates
+                .allowed_in(me)
+                .contains(Instantiated)
+        );
+        assert!(
+            Function::Terminate
+                .allowed_in(me)
+                .contains(ContinuousTimeMode)
+        );
+        assert!(
+            !Function::Terminate
+                .allowed_in(Interface::CoSimulation)
+                .contains(EventMode)
+        );
     }
 }

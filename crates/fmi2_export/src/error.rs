@@ -6,7 +6,7 @@ use std::fmt;
 
 use fmu_model::{ModelError, Number, VarKind};
 
-use crate::calling_state::CallingState;
+use crate::calling_state::{CallingState, Interface};
 use crate::snapshot::DecodeError;
 use crate::types::*;
 use crate::user_memory::Fault;
@@ -142,6 +142,39 @@ pub enum Fmi2Error {
     },
     /// A function of a capability the model description does not declare.
     Unsupported(&'static str),
+    /// A function of the other interface than the instance's (`fmuType` of fmi2Instantiate).
+    WrongInterface {
+        function: Interface,
+        instance: Interface,
+    },
+    /// An array length that must equal a number of the model (nx, ni).
+    Count {
+        what: &'static str,
+        given: usize,
+        expected: usize,
+    },
+    /// fmi2SetTime with a time that is not finite.
+    TimeNotFinite(f64),
+    /// A state derivative evaluated to NaN or infinity (Model Exchange answers fmi2Discard: the
+    /// integrator should retry with a smaller step).
+    NonFiniteDerivative {
+        name: &'static str,
+    },
+    /// fmi2GetDirectionalDerivative: a vUnknown_ref that is not an output, state or derivative.
+    NotAnUnknown {
+        vr: u32,
+        name: &'static str,
+    },
+    /// fmi2GetDirectionalDerivative: a vKnown_ref that is not an input or a continuous state.
+    NotAKnown {
+        vr: u32,
+        name: &'static str,
+    },
+    /// A deserialized FMU state of an instance of the other interface.
+    StateOfOtherInterface {
+        state: CallingState,
+        instance: Interface,
+    },
     /// A panic inside the FMU: the instance is unusable (fmi2Fatal).
     Internal(String),
 }
@@ -151,7 +184,9 @@ impl Fmi2Error {
     /// for an internal failure, fmi2Error for everything else.
     pub fn status(&self) -> fmi2Status {
         match self {
-            Fmi2Error::StatusNotAvailable { .. } => FMI2_DISCARD,
+            Fmi2Error::StatusNotAvailable { .. } | Fmi2Error::NonFiniteDerivative { .. } => {
+                FMI2_DISCARD
+            }
             Fmi2Error::Internal(_) => FMI2_FATAL,
             _ => FMI2_ERROR,
         }
@@ -290,6 +325,36 @@ impl fmt::Display for Fmi2Error {
                 write!(f, "status kind {kind} {why}")
             }
             Fmi2Error::Unsupported(why) => f.write_str(why),
+            Fmi2Error::WrongInterface { function, instance } => write!(
+                f,
+                "a {} function, but this instance was instantiated for {}",
+                function.name(),
+                instance.name()
+            ),
+            Fmi2Error::Count {
+                what,
+                given,
+                expected,
+            } => write!(f, "{what} = {given}, but this model has {expected}"),
+            Fmi2Error::TimeNotFinite(t) => write!(f, "time = {} is not finite", Number(*t)),
+            Fmi2Error::NonFiniteDerivative { name } => write!(
+                f,
+                "the derivative of {name} is not finite at these states and inputs (retry with a smaller step)"
+            ),
+            Fmi2Error::NotAnUnknown { vr, name } => write!(
+                f,
+                "vUnknown_ref {vr} ({name}) is not an output, a continuous state or a state derivative"
+            ),
+            Fmi2Error::NotAKnown { vr, name } => write!(
+                f,
+                "vKnown_ref {vr} ({name}) is not an input or a continuous state"
+            ),
+            Fmi2Error::StateOfOtherInterface { state, instance } => write!(
+                f,
+                "the serialized FMU state is in state {}, which a {} instance cannot be in",
+                state.name(),
+                instance.name()
+            ),
             Fmi2Error::Internal(detail) => {
                 write!(f, "internal error, the instance is unusable: {detail}")
             }

@@ -16,7 +16,7 @@ use std::sync::{LazyLock, PoisonError, RwLock};
 
 use fmu_model::Model;
 
-use crate::calling_state::{CallingState, Function};
+use crate::calling_state::{CallingState, Function, Interface};
 use crate::error::{Fmi2Error, StateUse};
 use crate::handles::{self, HandleMap};
 use crate::instance::{self, Instance};
@@ -110,7 +110,7 @@ fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
 /// Runs `body` on the instance behind `c` with panics caught. `checked`: the calling state is
 /// checked first (everything but the functions of undeclared capabilities, whose answer is the
 /// same in every state). A body's error is logged and becomes the returned status.
-unsafe fn with_instance<M: Model>(
+pub(crate) unsafe fn with_instance<M: Model>(
     table: &InstanceTable<M>,
     c: fmi2Component,
     function: Function,
@@ -134,7 +134,11 @@ unsafe fn with_instance<M: Model>(
 }
 
 /// A slice from a C array of `n` elements.
-unsafe fn c_slice<'a, T>(p: *const T, n: usize, name: &'static str) -> Result<&'a [T], Fmi2Error> {
+pub(crate) unsafe fn c_slice<'a, T>(
+    p: *const T,
+    n: usize,
+    name: &'static str,
+) -> Result<&'a [T], Fmi2Error> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -150,7 +154,7 @@ unsafe fn c_slice<'a, T>(p: *const T, n: usize, name: &'static str) -> Result<&'
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
 }
 
-unsafe fn c_slice_mut<'a, T>(
+pub(crate) unsafe fn c_slice_mut<'a, T>(
     p: *mut T,
     n: usize,
     name: &'static str,
@@ -178,7 +182,11 @@ unsafe fn read_in<T: Copy>(p: *const T, what: &'static str) -> Result<T, Fmi2Err
 }
 
 /// `*p = value`, written without trusting `p`.
-unsafe fn write_out<T: Copy>(p: *mut T, value: T, what: &'static str) -> Result<(), Fmi2Error> {
+pub(crate) unsafe fn write_out<T: Copy>(
+    p: *mut T,
+    value: T,
+    what: &'static str,
+) -> Result<(), Fmi2Error> {
     unsafe { user_memory::write(p, value) }.map_err(|f| Fmi2Error::from_fault(f, what, true))
 }
 
@@ -236,7 +244,7 @@ pub type Getter<M, T> = fn(&mut Instance<M>, &[u32], &mut [T]) -> Result<(), Fmi
 /// An instance's setter (`Instance::set_real`, ...).
 pub type Setter<M, T> = fn(&mut Instance<M>, &[u32], &[T]) -> Result<(), Fmi2Error>;
 
-fn ok(_: ()) -> fmi2Status {
+pub(crate) fn ok(_: ()) -> fmi2Status {
     FMI2_OK
 }
 
@@ -295,11 +303,20 @@ unsafe fn try_instantiate<M: Model>(
     if let Err(why) = name {
         return fail(format!("instanceName {why}"));
     }
-    if fmu_type != FMI2_CO_SIMULATION {
-        return fail(format!(
-            "fmuType = {fmu_type}: this FMU implements Co-Simulation (fmi2CoSimulation = 1) only"
-        ));
-    }
+    let interface = match fmu_type {
+        FMI2_CO_SIMULATION => Interface::CoSimulation,
+        FMI2_MODEL_EXCHANGE if info.model_exchange => Interface::ModelExchange,
+        _ if info.model_exchange => {
+            return fail(format!(
+                "fmuType = {fmu_type} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)"
+            ));
+        }
+        _ => {
+            return fail(format!(
+                "fmuType = {fmu_type}: this FMU implements Co-Simulation (fmi2CoSimulation = 1) only"
+            ));
+        }
+    };
     let guid = match unsafe { c_str(guid) } {
         Ok(g) => g,
         Err(why) => return fail(format!("fmuGUID {why}")),
@@ -310,7 +327,7 @@ unsafe fn try_instantiate<M: Model>(
             info.model_identifier, info.guid
         ));
     }
-    table.register(Box::new(Instance::new(logger)))
+    table.register(Box::new(Instance::new(logger, interface)))
 }
 
 pub unsafe fn free_instance<M: Model>(table: &InstanceTable<M>, c: fmi2Component) {
@@ -632,7 +649,10 @@ pub unsafe fn unsupported<M: Model>(
     unsafe {
         with_instance(table, c, function, false, |inst| {
             Err(match inst.check_state(function) {
-                Err(e @ Fmi2Error::IllegalCall(CallingState::Fatal)) => e,
+                Err(
+                    e @ (Fmi2Error::IllegalCall(CallingState::Fatal)
+                    | Fmi2Error::WrongInterface { .. }),
+                ) => e,
                 _ => instance::unsupported(function),
             })
         })

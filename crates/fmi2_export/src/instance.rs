@@ -10,7 +10,7 @@ use fmu_model::{
     Causality, Diagnostic, Initial, Model, Number, VarKind, Variability, VariableInfo,
 };
 
-use crate::calling_state::{CallingState, Function};
+use crate::calling_state::{CallingState, Function, Interface};
 use crate::error::{Fmi2Error, NotSettable, StateUse};
 use crate::handles::{self, HandleMap};
 use crate::logger::Logger;
@@ -25,22 +25,26 @@ fn same_time(a: f64, b: f64) -> bool {
 
 pub struct Instance<M: Model> {
     logger: Logger,
-    state: CallingState,
-    model: M,
-    time: f64,
+    /// Fixed by the fmuType of fmi2Instantiate.
+    pub(crate) interface: Interface,
+    pub(crate) state: CallingState,
+    pub(crate) model: M,
+    pub(crate) time: f64,
     start_time: f64,
     stop_time: Option<f64>,
-    /// Inputs or parameters changed since outputs were last computed.
-    dirty: bool,
+    /// Inputs, parameters or (Model Exchange) states or time changed since outputs were last
+    /// computed.
+    pub(crate) dirty: bool,
     /// FMU states handed out by this instance and not freed yet (see `handles.rs`: the
     /// `fmi2FMUstate` the importer gets is a token of this map).
     states: HandleMap<Snapshot<M>>,
 }
 
 impl<M: Model> Instance<M> {
-    pub fn new(logger: Logger) -> Self {
+    pub fn new(logger: Logger, interface: Interface) -> Self {
         Instance {
             logger,
+            interface,
             state: CallingState::Instantiated,
             model: M::new(),
             time: 0.0,
@@ -61,8 +65,13 @@ impl<M: Model> Instance<M> {
 
     /// Is `function` allowed in the current state? (The one calling-sequence check per call.)
     pub fn check_state(&self, function: Function) -> Result<(), Fmi2Error> {
-        if function.allowed_in().contains(self.state) {
+        if function.allowed_in(self.interface).contains(self.state) {
             Ok(())
+        } else if let Some(other) = function.interface().filter(|&i| i != self.interface) {
+            Err(Fmi2Error::WrongInterface {
+                function: other,
+                instance: self.interface,
+            })
         } else {
             Err(Fmi2Error::IllegalCall(self.state))
         }
@@ -121,10 +130,14 @@ impl<M: Model> Instance<M> {
                 v.causality == Causality::Input
                     || (v.variability != Variability::Constant && v.initial == Initial::Exact)
             }
-            CallingState::StepComplete => {
+            CallingState::StepComplete | CallingState::EventMode => {
                 v.causality == Causality::Input
                     || (v.causality == Causality::Parameter
                         && v.variability == Variability::Tunable)
+            }
+            // Model Exchange, section 3.2.3: only continuous-time inputs while integrating.
+            CallingState::ContinuousTimeMode => {
+                v.causality == Causality::Input && v.variability == Variability::Continuous
             }
             _ => false,
         };
@@ -139,7 +152,7 @@ impl<M: Model> Instance<M> {
         Err(Fmi2Error::NotSettable { name: v.name, why })
     }
 
-    fn refresh_outputs(&mut self) {
+    pub(crate) fn refresh_outputs(&mut self) {
         if !self.dirty {
             return;
         }
@@ -262,7 +275,10 @@ impl<M: Model> Instance<M> {
         self.model.update_outputs();
         self.dirty = false;
         self.time = self.start_time;
-        self.state = CallingState::StepComplete;
+        self.state = match self.interface {
+            Interface::CoSimulation => CallingState::StepComplete,
+            Interface::ModelExchange => CallingState::EventMode,
+        };
         self.logger
             .event(&format!("initialized at t = {}", Number(self.start_time)));
         Ok(self.log_diagnostics(&diagnostics))
@@ -437,6 +453,12 @@ impl<M: Model> Instance<M> {
             return Err(Fmi2Error::UnknownFmuState(StateUse::NullOrLive));
         }
         let snapshot = snapshot::deserialize::<M>(buffer)?;
+        if !snapshot.state.belongs_to(self.interface) {
+            return Err(Fmi2Error::StateOfOtherInterface {
+                state: snapshot.state,
+                instance: self.interface,
+            });
+        }
         match into {
             Some(state) => {
                 if let Some(slot) = self.states.get_mut(handles::token_of(state)) {

@@ -1,26 +1,32 @@
-//! The FMI 2.0 Co-Simulation export layer, generic over a [`Model`](fmu_model::Model) and
-//! knowing nothing of any particular model:
+//! The FMI 2.0 export layer (Co-Simulation and Model Exchange, in one binary), generic over a
+//! [`Model`](fmu_model::Model) and knowing nothing of any particular model:
 //!
 //! - [`types`]: the C types of the standard's headers (no bindgen needed to build an FMU);
-//! - [`calling_state`]: the calling-sequence state machine, one table;
+//! - [`calling_state`]: the calling-sequence state machines of both interfaces, one table;
 //! - [`error`]: why a call is refused, and the one mapping of errors to `fmi2Status`;
 //! - [`logger`]: messages to the importer's logger callback, by category;
 //! - [`handles`]: the opaque tokens that importers hold instead of addresses;
 //! - [`snapshot`]: FMU states and their serialized byte format;
 //! - [`user_memory`]: reading and writing through an importer's pointer without trusting it;
 //! - [`instance`]: one instance: value-reference dispatch, experiment bookkeeping, FMU states;
-//! - [`exports`]: the bodies of the exported C functions (the only FFI), which
+//! - [`model_exchange`]: the Model Exchange methods of an instance and the directional
+//!   derivatives;
+//! - [`exports`], [`exports_me`]: the bodies of the exported C functions (the only FFI), which
 //!   [`export_fmi2!`] turns into the symbols of one model's shared library.
 //!
-//! One shared library per model: `export_fmi2!(MyModel);` in a `cdylib` crate exports the 33
-//! functions of `fmi2Functions.h` for `MyModel`, and nothing else.
+//! One shared library per model: `export_fmi2!(MyModel);` in a `cdylib` crate exports the 43
+//! functions of `fmi2Functions.h` (common, Co-Simulation and Model Exchange) for `MyModel`, and
+//! nothing else. Which interfaces an instance may use follows the model description
+//! (`ModelInfo::model_exchange`).
 
 pub mod calling_state;
 pub mod error;
 pub mod exports;
+pub mod exports_me;
 pub mod handles;
 pub mod instance;
 pub mod logger;
+pub mod model_exchange;
 pub mod snapshot;
 pub mod types;
 pub mod user_memory;
@@ -28,7 +34,7 @@ pub mod user_memory;
 pub use error::Fmi2Error;
 pub use exports::InstanceTable;
 
-/// Exports the FMI 2.0 Co-Simulation C functions for the model type `$model` (which
+/// Exports the FMI 2.0 C functions (both interfaces) for the model type `$model` (which
 /// implements [`fmu_model::Model`]). Use it once, at the root of the `cdylib` crate of one
 /// FMU: the functions are `#[no_mangle]` symbols named as the standard requires.
 #[macro_export]
@@ -42,6 +48,7 @@ macro_rules! export_fmi2 {
             use super::INSTANCES;
             use $crate::calling_state::Function;
             use $crate::exports as x;
+            use $crate::exports_me as me;
             use $crate::types::*;
 
             #[unsafe(no_mangle)]
@@ -338,14 +345,25 @@ macro_rules! export_fmi2 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 c: fmi2Component,
-                _vUnknown_ref: *const fmi2ValueReference,
-                _nUnknown: usize,
-                _vKnown_ref: *const fmi2ValueReference,
-                _nKnown: usize,
-                _dvKnown: *const fmi2Real,
-                _dvUnknown: *mut fmi2Real,
+                vUnknown_ref: *const fmi2ValueReference,
+                nUnknown: usize,
+                vKnown_ref: *const fmi2ValueReference,
+                nKnown: usize,
+                dvKnown: *const fmi2Real,
+                dvUnknown: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { x::unsupported(&INSTANCES, c, Function::GetDirectionalDerivative) }
+                unsafe {
+                    me::get_directional_derivative(
+                        &INSTANCES,
+                        c,
+                        vUnknown_ref,
+                        nUnknown,
+                        vKnown_ref,
+                        nKnown,
+                        dvKnown,
+                        dvUnknown,
+                    )
+                }
             }
 
             #[unsafe(no_mangle)]
@@ -435,6 +453,104 @@ macro_rules! export_fmi2 {
                 value: *mut fmi2String,
             ) -> fmi2Status {
                 unsafe { x::get_other_status(&INSTANCES, c, Function::GetStringStatus, s, value) }
+            }
+
+            // Model Exchange
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+                unsafe { me::mode_change(&INSTANCES, c, Function::EnterEventMode) }
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: fmi2Component,
+                fmi2eventInfo: *mut fmi2EventInfo,
+            ) -> fmi2Status {
+                unsafe { me::new_discrete_states(&INSTANCES, c, fmi2eventInfo) }
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+                unsafe { me::mode_change(&INSTANCES, c, Function::EnterContinuousTimeMode) }
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: fmi2Component,
+                noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+                enterEventMode: *mut fmi2Boolean,
+                terminateSimulation: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe {
+                    me::completed_integrator_step(
+                        &INSTANCES,
+                        c,
+                        noSetFMUStatePriorToCurrentPoint,
+                        enterEventMode,
+                        terminateSimulation,
+                    )
+                }
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+                unsafe { me::set_time(&INSTANCES, c, time) }
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: fmi2Component,
+                x: *const fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { me::set_continuous_states(&INSTANCES, c, x, nx) }
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: fmi2Component,
+                derivatives: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe {
+                    me::state_vector(&INSTANCES, c, Function::GetDerivatives, derivatives, nx)
+                }
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: fmi2Component,
+                eventIndicators: *mut fmi2Real,
+                ni: usize,
+            ) -> fmi2Status {
+                unsafe { me::get_event_indicators(&INSTANCES, c, eventIndicators, ni) }
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: fmi2Component,
+                x: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe { me::state_vector(&INSTANCES, c, Function::GetContinuousStates, x, nx) }
+            }
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: fmi2Component,
+                x_nominal: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2Status {
+                unsafe {
+                    me::state_vector(
+                        &INSTANCES,
+                        c,
+                        Function::GetNominalsOfContinuousStates,
+                        x_nominal,
+                        nx,
+                    )
+                }
             }
         }
         pub use fmi2_symbols::*;

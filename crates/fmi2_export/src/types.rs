@@ -76,3 +76,15 @@ pub fn status_name(status: fmi2Status) -> &'static str {
         _ => "unknown status",
     }
 }
+
+/// `fmi2EventInfo` (Model Exchange, fmi2NewDiscreteStates).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct fmi2EventInfo {
+    pub newDiscreteStatesNeeded: fmi2Boolean,
+    pub terminateSimulation: fmi2Boolean,
+    pub nominalsOfContinuousStatesChanged: fmi2Boolean,
+    pub valuesOfContinuousStatesChanged: fmi2Boolean,
+    pub nextEventTimeDefined: fmi2Boolean,
+    pub nextEventTime: fmi2Real,
+}

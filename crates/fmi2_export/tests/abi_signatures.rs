@@ -1,4 +1,4 @@
-//! Every function `export_fmi2!` exports has exactly the signature of the FMI 2.0 standard's
+//! Every function `export_fmi2!` exports (both interfaces) has exactly the signature of the FMI 2.0 standard's
 //! headers, as bindgen translated them in `fmi-sys` (a dev-dependency: the FMU's own build
 //! never needs libclang). Each `const` below fails to compile if a parameter or return type
 //! differs. The exports are those of the toy model of `tests/toy`.
@@ -43,6 +43,72 @@ const _: std_fmi2::fmi2GetRealStatusTYPE = Some(fmi2GetRealStatus);
 const _: std_fmi2::fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
 const _: std_fmi2::fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
 const _: std_fmi2::fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
+const _: std_fmi2::fmi2EnterEventModeTYPE = Some(fmi2EnterEventMode);
+const _: std_fmi2::fmi2EnterContinuousTimeModeTYPE = Some(fmi2EnterContinuousTimeMode);
+const _: std_fmi2::fmi2CompletedIntegratorStepTYPE = Some(fmi2CompletedIntegratorStep);
+const _: std_fmi2::fmi2SetTimeTYPE = Some(fmi2SetTime);
+const _: std_fmi2::fmi2SetContinuousStatesTYPE = Some(fmi2SetContinuousStates);
+const _: std_fmi2::fmi2GetDerivativesTYPE = Some(fmi2GetDerivatives);
+const _: std_fmi2::fmi2GetEventIndicatorsTYPE = Some(fmi2GetEventIndicators);
+const _: std_fmi2::fmi2GetContinuousStatesTYPE = Some(fmi2GetContinuousStates);
+const _: std_fmi2::fmi2GetNominalsOfContinuousStatesTYPE = Some(fmi2GetNominalsOfContinuousStates);
+
+/// fmi2NewDiscreteStates takes a pointer to fmi2EventInfo, a distinct nominal type in each
+/// crate: the function with our struct, and the two structs field by field.
+#[test]
+fn new_discrete_states_signature_and_event_info_layout_match_the_standard() {
+    type Ours = unsafe extern "C" fn(
+        std_fmi2::fmi2Component,
+        *mut types::fmi2EventInfo,
+    ) -> std_fmi2::fmi2Status;
+    let _: Ours = fmi2NewDiscreteStates;
+    use std::mem::{align_of, offset_of, size_of};
+    type Theirs = std_fmi2::fmi2EventInfo;
+    type Mine = types::fmi2EventInfo;
+    assert_eq!(size_of::<Theirs>(), size_of::<Mine>());
+    assert_eq!(align_of::<Theirs>(), align_of::<Mine>());
+    assert_eq!(
+        offset_of!(Theirs, newDiscreteStatesNeeded),
+        offset_of!(Mine, newDiscreteStatesNeeded)
+    );
+    assert_eq!(
+        offset_of!(Theirs, terminateSimulation),
+        offset_of!(Mine, terminateSimulation)
+    );
+    assert_eq!(
+        offset_of!(Theirs, nominalsOfContinuousStatesChanged),
+        offset_of!(Mine, nominalsOfContinuousStatesChanged)
+    );
+    assert_eq!(
+        offset_of!(Theirs, valuesOfContinuousStatesChanged),
+        offset_of!(Mine, valuesOfContinuousStatesChanged)
+    );
+    assert_eq!(
+        offset_of!(Theirs, nextEventTimeDefined),
+        offset_of!(Mine, nextEventTimeDefined)
+    );
+    assert_eq!(
+        offset_of!(Theirs, nextEventTime),
+        offset_of!(Mine, nextEventTime)
+    );
+    let theirs = Theirs {
+        newDiscreteStatesNeeded: 0,
+        terminateSimulation: 0,
+        nominalsOfContinuousStatesChanged: 0,
+        valuesOfContinuousStatesChanged: 0,
+        nextEventTimeDefined: 0,
+        nextEventTime: 0.0,
+    };
+    let mine = Mine {
+        newDiscreteStatesNeeded: theirs.newDiscreteStatesNeeded,
+        terminateSimulation: theirs.terminateSimulation,
+        nominalsOfContinuousStatesChanged: theirs.nominalsOfContinuousStatesChanged,
+        valuesOfContinuousStatesChanged: theirs.valuesOfContinuousStatesChanged,
+        nextEventTimeDefined: theirs.nextEventTimeDefined,
+        nextEventTime: theirs.nextEventTime,
+    };
+    assert_eq!(mine, Mine::default());
+}
 
 /// fmi2Instantiate takes a pointer to the callback struct, which is a distinct nominal type in
 /// each crate: check the function with our struct in place of the standard's, and the two

@@ -124,6 +124,25 @@ pub struct ModelInfo {
     pub n_integer: usize,
     pub n_boolean: usize,
     pub log_categories: &'static [&'static str],
+    /// The continuous states in the order of the state vector of Model Exchange (the order of
+    /// `ModelStructure/Derivatives`); empty for a model without continuous states.
+    pub states: &'static [StateInfo],
+    /// The description declares `<ModelExchange>` (else only Co-Simulation can be instantiated).
+    pub model_exchange: bool,
+    /// `providesDirectionalDerivative` (the same for both interfaces).
+    pub provides_directional_derivative: bool,
+}
+
+/// One continuous state: the Real variable that is the state, the Real variable declared as its
+/// derivative (`derivative="<index of the state>"` in the model description) and its nominal
+/// value (the state variable's `nominal`, 1 when it declares none).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateInfo {
+    /// Storage index (in the Real array) of the state.
+    pub state: usize,
+    /// Storage index of its derivative.
+    pub derivative: usize,
+    pub nominal: f64,
 }
 
 impl ModelInfo {
@@ -287,7 +306,7 @@ impl std::fmt::Display for ModelError {
 
 impl std::error::Error for ModelError {}
 
-/// A simulation model as a generic FMI Co-Simulation layer sees it.
+/// A simulation model as a generic FMI layer (Co-Simulation and Model Exchange) sees it.
 ///
 /// Implementations hold all their state in [`Values`] (plus caches that can be rebuilt from
 /// them), contain no FFI, and never panic on any combination of variable values: every check
@@ -312,9 +331,34 @@ pub trait Model: Clone + Send + 'static {
     /// not panic even on parameters that `validate` would reject.
     fn reset_states(&mut self);
 
-    /// Recompute outputs that depend directly on inputs (direct feedthrough). Called before a
-    /// `fmi2Get*` that follows a `fmi2Set*`. Models without feedthrough keep the default.
+    /// Recompute every variable computed from the states and the inputs: outputs with direct
+    /// feedthrough and the derivative variables of [`ModelInfo::states`]. Called before a
+    /// `fmi2Get*` (and, in Model Exchange, `fmi2GetDerivatives`) that follows a change of
+    /// inputs, parameters or states. Models without such variables keep the default.
+    ///
+    /// In Model Exchange the layer writes the states themselves (`fmi2SetContinuousStates`)
+    /// and reads the derivatives from their variables after this call: a Co-Simulation step
+    /// must integrate exactly this derivative function (one set of equations).
     fn update_outputs(&mut self) {}
+
+    /// Partial derivatives at the current point (`fmi2GetDirectionalDerivative`):
+    /// `out[i] = sum_j d(unknowns[i])/d(knowns[j]) * seed[j]`, all arguments Real storage
+    /// indices. The layer has checked that every unknown is an output or a state derivative
+    /// and every known an input or a continuous state, and that the values are current
+    /// (`update_outputs` ran). Models that do not declare `providesDirectionalDerivative` keep
+    /// the default, which refuses.
+    fn directional_derivative(
+        &self,
+        unknowns: &[usize],
+        knowns: &[usize],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let _ = (unknowns, knowns, seed, out);
+        Err(ModelError(
+            "directional derivatives are not provided (providesDirectionalDerivative=false)".into(),
+        ))
+    }
 
     /// Advance the model from `time` to `time + step` with the inputs held constant, and leave
     /// the outputs consistent with the new state and those inputs (the layer does not call

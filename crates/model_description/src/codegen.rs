@@ -305,7 +305,27 @@ pub fn generate(model: &ModelDescription, out: &mut String) -> Result<(), String
         dense.join(", ")
     )
     .unwrap();
-    writeln!(out, "    pub static INFO: ModelInfo = ModelInfo {{ model_identifier: MODEL_IDENTIFIER, model_name: MODEL_NAME, guid: GUID, variables: &VARIABLES, vr_index: &VR_INDEX, n_real: N_REAL, n_integer: N_INTEGER, n_boolean: N_BOOLEAN, log_categories: &LOG_CATEGORIES }};").unwrap();
+    // The continuous states, in the order of ModelStructure/Derivatives (the checks made sure
+    // both the states and their derivatives are Reals).
+    let states: Vec<String> = model
+        .states
+        .iter()
+        .map(|&(state, derivative)| {
+            let nominal = model.variables[state].nominal.unwrap_or(1.0);
+            format!(
+                "StateInfo {{ state: {}, derivative: {}, nominal: {nominal:?} }}",
+                storage[state], storage[derivative]
+            )
+        })
+        .collect();
+    writeln!(
+        out,
+        "    pub static STATES: [StateInfo; {}] = [{}];",
+        states.len(),
+        states.join(", ")
+    )
+    .unwrap();
+    writeln!(out, "    pub static INFO: ModelInfo = ModelInfo {{ model_identifier: MODEL_IDENTIFIER, model_name: MODEL_NAME, guid: GUID, variables: &VARIABLES, vr_index: &VR_INDEX, n_real: N_REAL, n_integer: N_INTEGER, n_boolean: N_BOOLEAN, log_categories: &LOG_CATEGORIES, states: &STATES, model_exchange: {}, provides_directional_derivative: {} }};", model.model_exchange, model.provides_directional_derivative).unwrap();
     writeln!(out, "}}").unwrap();
     Ok(())
 }

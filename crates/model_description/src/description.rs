@@ -52,6 +52,11 @@ pub struct Variable {
     pub unit: Option<String>,
     pub description: String,
     pub declared_type: Option<String>,
+    /// `Real/@derivative`: position (0-based) in `variables` of the state this variable is the
+    /// derivative of.
+    pub derivative_of: Option<usize>,
+    /// `Real/@nominal`.
+    pub nominal: Option<f64>,
 }
 
 /// Default `initial` per FMI 2.0 table in section 2.2.7 (for the combinations we allow).
@@ -98,6 +103,13 @@ pub struct ModelDescription {
     pub enum_types: Vec<EnumType>,
     /// `DefaultExperiment/@stepSize`.
     pub default_step: Option<f64>,
+    /// The continuous states in the order of `ModelStructure/Derivatives`: (position of the
+    /// state, position of its derivative) in `variables`, 0-based.
+    pub states: Vec<(usize, usize)>,
+    /// `<ModelExchange>` is declared (beside `<CoSimulation>`, with the same identifier).
+    pub model_exchange: bool,
+    /// `providesDirectionalDerivative` (both interfaces must say the same).
+    pub provides_directional_derivative: bool,
 }
 
 impl ModelDescription {
@@ -130,13 +142,40 @@ pub fn read(root: &Element) -> Result<ModelDescription, String> {
     let cs = root
         .child("CoSimulation")
         .ok_or("missing <CoSimulation>: both FMUs are Co-Simulation FMUs")?;
-    if root.child("ModelExchange").is_some() {
-        return Err("<ModelExchange> is declared but not implemented".into());
-    }
     let identifier = cs
         .attr("modelIdentifier")
         .ok_or("missing CoSimulation/@modelIdentifier")?
         .to_string();
+    let directional = |e: &Element, what: &str| match e.attr("providesDirectionalDerivative") {
+        None | Some("false") => Ok(false),
+        Some("true") => Ok(true),
+        Some(other) => Err(format!(
+            "{what}/@providesDirectionalDerivative = {other:?} is not true or false"
+        )),
+    };
+    let provides_directional_derivative = directional(cs, "CoSimulation")?;
+    let me = root.child("ModelExchange");
+    if let Some(me) = me {
+        if me.attr("modelIdentifier") != Some(identifier.as_str()) {
+            return Err(format!(
+                "ModelExchange/@modelIdentifier must be {identifier:?}, the one binary serves both interfaces"
+            ));
+        }
+        if directional(me, "ModelExchange")? != provides_directional_derivative {
+            return Err(
+                "providesDirectionalDerivative differs between ModelExchange and CoSimulation (one binary, one answer)"
+                    .into(),
+            );
+        }
+    }
+    match root.attr("numberOfEventIndicators").unwrap_or("0") {
+        "0" => {}
+        n => {
+            return Err(format!(
+                "numberOfEventIndicators = {n}: the export layer implements no event indicators"
+            ));
+        }
+    }
     if identifier.is_empty()
         || !identifier
             .chars()
@@ -284,6 +323,23 @@ pub fn read(root: &Element) -> Result<ModelDescription, String> {
             }
         }
         let declared_type = type_element.attr("declaredType").map(str::to_string);
+        let derivative_of = type_element
+            .attr("derivative")
+            .map(|d| {
+                d.parse::<usize>()
+                    .ok()
+                    .filter(|&i| i >= 1)
+                    .map(|i| i - 1)
+                    .ok_or_else(|| ctx(&format!("derivative = {d:?} is not a variable index")))
+            })
+            .transpose()?;
+        let nominal = type_element
+            .attr("nominal")
+            .map(|s| parse_f64(s, &ctx("nominal")))
+            .transpose()?;
+        if nominal.is_some_and(|n| !(n.is_finite() && n > 0.0)) {
+            return Err(ctx("nominal must be positive and finite"));
+        }
         if let Some(s) = &start {
             match kind {
                 Kind::Real => {
@@ -331,6 +387,8 @@ pub fn read(root: &Element) -> Result<ModelDescription, String> {
             unit,
             description,
             declared_type,
+            derivative_of,
+            nominal,
         });
     }
 
@@ -390,7 +448,30 @@ pub fn read(root: &Element) -> Result<ModelDescription, String> {
             "ModelStructure/Outputs lists indices {listed:?}, but the outputs are {outputs:?}"
         ));
     }
-    for section in ["Outputs", "InitialUnknowns"] {
+    let states = continuous_states(&variables, structure)?;
+    let is_state = |i: usize| states.iter().any(|&(s, _)| s == i);
+    let is_derivative = |i: usize| states.iter().any(|&(_, d)| d == i);
+    // InitialUnknowns (FMI 2.0, section 2.2.8): exactly the outputs, state derivatives and
+    // states with initial approx or calculated, in ascending order.
+    let expected_initial: Vec<usize> = variables
+        .iter()
+        .enumerate()
+        .filter(|(i, v)| {
+            (v.causality == "output"
+                || v.causality == "calculatedParameter"
+                || is_state(*i)
+                || is_derivative(*i))
+                && matches!(v.initial.as_str(), "approx" | "calculated")
+        })
+        .map(|(i, _)| i + 1)
+        .collect();
+    let listed_initial = unknown_indices(structure, "InitialUnknowns")?;
+    if listed_initial != expected_initial {
+        return Err(format!(
+            "ModelStructure/InitialUnknowns lists indices {listed_initial:?}, but the outputs, states and derivatives with initial approx or calculated are {expected_initial:?}"
+        ));
+    }
+    for section in ["Outputs", "Derivatives", "InitialUnknowns"] {
         if let Some(s) = structure.child(section) {
             for u in s.children_named("Unknown") {
                 let deps = u.attr("dependencies").unwrap_or("");
@@ -400,6 +481,27 @@ pub fn read(root: &Element) -> Result<ModelDescription, String> {
                         .map_err(|_| format!("{section}: bad dependency index {d}"))?;
                     if idx == 0 || idx > variables.len() {
                         return Err(format!("{section}: dependency index {idx} out of range"));
+                    }
+                    // The knowns (section 2.2.8): inputs and continuous states, and during
+                    // initialization also the variables with initial exact.
+                    let known = &variables[idx - 1];
+                    let ok = known.causality == "input"
+                        || if section == "InitialUnknowns" {
+                            known.initial == "exact"
+                        } else {
+                            is_state(idx - 1)
+                        };
+                    if !ok {
+                        let unknown = u.attr("index").unwrap_or("?");
+                        return Err(format!(
+                            "{section}: unknown {unknown} depends on {idx} ({}), which is not {}",
+                            known.name,
+                            if section == "InitialUnknowns" {
+                                "an input or a variable with initial exact"
+                            } else {
+                                "an input or a continuous state"
+                            }
+                        ));
                     }
                 }
             }
@@ -415,5 +517,95 @@ pub fn read(root: &Element) -> Result<ModelDescription, String> {
         log_categories,
         enum_types,
         default_step,
+        states,
+        model_exchange: me.is_some(),
+        provides_directional_derivative,
     })
+}
+
+/// The `index` attributes of the `Unknown`s of one section of `ModelStructure` (empty if the
+/// section is absent).
+fn unknown_indices(structure: &Element, section: &str) -> Result<Vec<usize>, String> {
+    let Some(s) = structure.child(section) else {
+        return Ok(Vec::new());
+    };
+    s.children_named("Unknown")
+        .map(|u| {
+            let index = u.attr("index").unwrap_or("");
+            index
+                .parse::<usize>()
+                .map_err(|_| format!("ModelStructure/{section}: bad index {index:?}"))
+        })
+        .collect()
+}
+
+/// The continuous states: every `derivative` attribute checked (it names a continuous Real, is
+/// itself on a continuous Real, one derivative per state) and `ModelStructure/Derivatives`
+/// listing exactly the derivatives, each once; the order of that list is the state vector.
+fn continuous_states(
+    variables: &[Variable],
+    structure: &Element,
+) -> Result<Vec<(usize, usize)>, String> {
+    let mut state_of = BTreeMap::new();
+    for (i, v) in variables.iter().enumerate() {
+        let Some(s) = v.derivative_of else { continue };
+        let ctx = |msg: String| format!("variable {}: {msg}", v.name);
+        let state = variables.get(s).ok_or_else(|| {
+            ctx(format!(
+                "derivative = {} is out of range (there are {} variables)",
+                s + 1,
+                variables.len()
+            ))
+        })?;
+        if s == i {
+            return Err(ctx("is declared as its own derivative".into()));
+        }
+        if v.kind != Kind::Real || v.variability != "continuous" {
+            return Err(ctx("a derivative must be a continuous Real".into()));
+        }
+        if state.kind != Kind::Real || state.variability != "continuous" {
+            return Err(ctx(format!(
+                "derivative = {} names {}, which is not a continuous Real",
+                s + 1,
+                state.name
+            )));
+        }
+        if let Some(other) = state_of.insert(s, i) {
+            return Err(ctx(format!(
+                "{} already has the derivative {}",
+                state.name, variables[other].name
+            )));
+        }
+    }
+    let listed = unknown_indices(structure, "Derivatives")?;
+    let mut states = Vec::new();
+    for &index in &listed {
+        let d = index
+            .checked_sub(1)
+            .filter(|&d| d < variables.len())
+            .ok_or_else(|| format!("ModelStructure/Derivatives: index {index} out of range"))?;
+        let s = variables[d].derivative_of.ok_or_else(|| {
+            format!(
+                "ModelStructure/Derivatives lists {index} ({}), which declares no derivative attribute",
+                variables[d].name
+            )
+        })?;
+        if states.iter().any(|&(_, other)| other == d) {
+            return Err(format!(
+                "ModelStructure/Derivatives lists {index} ({}) twice",
+                variables[d].name
+            ));
+        }
+        states.push((s, d));
+    }
+    if let Some((_, &d)) = state_of
+        .iter()
+        .find(|(_, d)| !states.iter().any(|(_, x)| x == *d))
+    {
+        return Err(format!(
+            "variable {} declares a derivative attribute but is missing from ModelStructure/Derivatives",
+            variables[d].name
+        ));
+    }
+    Ok(states)
 }

@@ -133,7 +133,7 @@ fn start_outside_min_max() {
 #[test]
 fn outputs_missing_from_model_structure() {
     refused(
-        |s| s.replacen("      <Unknown index=\"8\" dependencies=\"\"/>\n", "", 1),
+        |s| s.replacen("      <Unknown index=\"8\" dependencies=\"8\"/>\n", "", 1),
         "ModelStructure/Outputs lists indices [5, 6, 7]",
     );
 }
@@ -239,4 +239,188 @@ fn families_become_index_arrays() {
     );
     assert!(out.contains(&kp), "missing {kp}");
     assert!(out.contains(r#"enum_items: &[("pi_sfb_pio", 1), ("lqr", 2)]"#));
+}
+
+// ------------------------------------------------------------------------------------------
+// Continuous states, ModelStructure/Derivatives, Model Exchange
+// ------------------------------------------------------------------------------------------
+
+#[test]
+fn the_plant_has_four_states_in_derivative_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("heli_plant.xml");
+    std::fs::write(&path, description("heli_plant")).unwrap();
+    let model = model_description::load(&path).unwrap();
+    let names: Vec<(&str, &str)> = model
+        .states
+        .iter()
+        .map(|&(s, d)| {
+            (
+                model.variables[s].name.as_str(),
+                model.variables[d].name.as_str(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        names,
+        [
+            ("pitch", "pitch_rate"),
+            ("yaw", "yaw_rate"),
+            ("pitch_rate", "pitch_acc"),
+            ("yaw_rate", "yaw_acc")
+        ]
+    );
+}
+
+#[test]
+fn derivative_index_out_of_range() {
+    refused(
+        |s| s.replacen(r#"derivative="7""#, r#"derivative="99""#, 1),
+        "variable pitch_acc: derivative = 99 is out of range (there are 29 variables)",
+    );
+}
+
+#[test]
+fn derivative_of_a_parameter() {
+    refused(
+        |s| s.replacen(r#"derivative="7""#, r#"derivative="9""#, 1),
+        "variable pitch_acc: derivative = 9 names K_pp, which is not a continuous Real",
+    );
+}
+
+#[test]
+fn two_derivatives_of_one_state() {
+    refused(
+        |s| s.replacen(r#"derivative="7""#, r#"derivative="5""#, 1),
+        "variable pitch_acc: pitch already has the derivative pitch_rate",
+    );
+}
+
+#[test]
+fn derivative_missing_from_model_structure() {
+    refused(
+        |s| {
+            s.replacen(
+                "      <Unknown index=\"29\" dependencies=\"1 2 3 4 5 7 8\"/>\n    </Derivatives>",
+                "    </Derivatives>",
+                1,
+            )
+        },
+        "variable yaw_acc declares a derivative attribute but is missing from ModelStructure/Derivatives",
+    );
+}
+
+#[test]
+fn model_structure_derivative_that_is_no_derivative() {
+    refused(
+        |s| {
+            s.replacen(
+                "<Derivatives>\n      <Unknown index=\"7\"",
+                "<Derivatives>\n      <Unknown index=\"5\"",
+                1,
+            )
+        },
+        "ModelStructure/Derivatives lists 5 (pitch), which declares no derivative attribute",
+    );
+}
+
+#[test]
+fn initial_unknowns_must_list_the_derivatives() {
+    refused(
+        |s| {
+            s.replacen(
+                "      <Unknown index=\"29\" dependencies=\"1 2 3 4 11",
+                "      <Unknown index=\"30\" dependencies=\"1 2 3 4 11",
+                1,
+            )
+        },
+        "ModelStructure/InitialUnknowns lists indices [5, 6, 7, 8, 28, 30]",
+    );
+}
+
+#[test]
+fn derivative_depends_on_a_parameter() {
+    refused(
+        |s| {
+            s.replacen(
+                r#"<Unknown index="28" dependencies="1 2 3 4 5 7 8"/>"#,
+                r#"<Unknown index="28" dependencies="1 2 3 4 5 7 8 9"/>"#,
+                1,
+            )
+        },
+        "Derivatives: unknown 28 depends on 9 (K_pp), which is not an input or a continuous state",
+    );
+}
+
+#[test]
+fn output_depends_on_a_variable_that_is_not_known() {
+    refused(
+        |s| {
+            s.replacen(
+                r#"<Unknown index="5" dependencies="5"/>"#,
+                r#"<Unknown index="5" dependencies="28"/>"#,
+                1,
+            )
+        },
+        "Outputs: unknown 5 depends on 28 (pitch_acc), which is not an input or a continuous state",
+    );
+}
+
+const MODEL_EXCHANGE: &str = r#"<ModelExchange modelIdentifier="heli_plant" providesDirectionalDerivative="false"/>
+  <CoSimulation"#;
+
+#[test]
+fn model_exchange_must_share_the_identifier() {
+    refused(
+        |s| {
+            s.replacen(
+                "<CoSimulation",
+                &MODEL_EXCHANGE.replace(r#"="heli_plant""#, r#"="other""#),
+                1,
+            )
+        },
+        "ModelExchange/@modelIdentifier must be \"heli_plant\"",
+    );
+}
+
+#[test]
+fn model_exchange_must_agree_on_directional_derivatives() {
+    refused(
+        |s| {
+            s.replacen(
+                "<CoSimulation",
+                &MODEL_EXCHANGE.replace(r#""false""#, r#""true""#),
+                1,
+            )
+        },
+        "providesDirectionalDerivative differs between ModelExchange and CoSimulation",
+    );
+}
+
+#[test]
+fn event_indicators_are_not_implemented() {
+    refused(
+        |s| {
+            s.replacen(
+                r#"numberOfEventIndicators="0""#,
+                r#"numberOfEventIndicators="2""#,
+                1,
+            )
+        },
+        "numberOfEventIndicators = 2: the export layer implements no event indicators",
+    );
+}
+
+#[test]
+fn a_model_exchange_element_is_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = description("heli_plant");
+    let with_me = if text.contains("<ModelExchange") {
+        text
+    } else {
+        text.replacen("<CoSimulation", MODEL_EXCHANGE, 1)
+    };
+    let path = dir.path().join("heli_plant.xml");
+    std::fs::write(&path, with_me).unwrap();
+    assert!(model_description::load(&path).unwrap().model_exchange);
 }

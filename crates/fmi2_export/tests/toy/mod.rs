@@ -1,12 +1,13 @@
 //! A minimal model for the tests of the export layer on its own: x' = u - a x, integrated by
 //! explicit Euler substeps (exactly reproducible in the tests), with a parameter that makes the
 //! step panic (to test that no panic crosses the C boundary). Its variable table is written by
-//! hand here, as `model_description::generate` would write it.
+//! hand here, as `model_description::generate` would write it. It declares Model Exchange
+//! (one state x, nominal 2, its derivative `xdot`) and directional derivatives.
 #![allow(dead_code)]
 
 use fmu_model::{
-    Causality, Diagnostic, Initial, Model, ModelError, ModelInfo, Start, Values, ValuesMut,
-    ValuesRef, VarKind, Variability, VariableInfo,
+    Causality, Diagnostic, Initial, Model, ModelError, ModelInfo, Start, StateInfo, Values,
+    ValuesMut, ValuesRef, VarKind, Variability, VariableInfo,
 };
 
 pub const GUID: &str = "{00000000-0000-4000-8000-000000000001}";
@@ -19,6 +20,7 @@ pub const X0: u32 = 4;
 pub const PANIC_AT: u32 = 5;
 pub const MODE: u32 = 6;
 pub const ON: u32 = 7;
+pub const XDOT: u32 = 8;
 
 /// A Real: an input or an output is continuous, a parameter fixed (as the XML would say).
 const fn real(
@@ -49,7 +51,7 @@ const fn real(
     }
 }
 
-pub static VARIABLES: [VariableInfo; 7] = [
+pub static VARIABLES: [VariableInfo; 8] = [
     real("u", U, 0, Causality::Input, Start::Real(0.0)),
     real("x", X, 1, Causality::Output, Start::None),
     VariableInfo {
@@ -92,10 +94,14 @@ pub static VARIABLES: [VariableInfo; 7] = [
         unit: None,
         enum_items: &[],
     },
+    VariableInfo {
+        causality: Causality::Local,
+        ..real("xdot", XDOT, 5, Causality::Output, Start::None)
+    },
 ];
 
 const NONE: u16 = u16::MAX;
-pub static VR_INDEX: [u16; 8] = [NONE, 0, 1, 2, 3, 4, 5, 6];
+pub static VR_INDEX: [u16; 9] = [NONE, 0, 1, 2, 3, 4, 5, 6, 7];
 pub static LOG_CATEGORIES: [&str; 4] = [
     "logStatusError",
     "logStatusWarning",
@@ -109,10 +115,17 @@ pub static INFO: ModelInfo = ModelInfo {
     guid: GUID,
     variables: &VARIABLES,
     vr_index: &VR_INDEX,
-    n_real: 5,
+    n_real: 6,
     n_integer: 1,
     n_boolean: 1,
     log_categories: &LOG_CATEGORIES,
+    states: &[StateInfo {
+        state: 1,
+        derivative: 5,
+        nominal: 2.0,
+    }],
+    model_exchange: true,
+    provides_directional_derivative: true,
 };
 
 /// The Euler substep of the toy.
@@ -120,7 +133,7 @@ pub const DT: f64 = 0.125;
 
 #[derive(Debug, Clone)]
 pub struct Toy {
-    values: Values<5, 1, 1>,
+    values: Values<6, 1, 1>,
 }
 
 impl Model for Toy {
@@ -160,6 +173,35 @@ impl Model for Toy {
         self.values.real[1] = self.values.real[3];
     }
 
+    fn update_outputs(&mut self) {
+        let r = &mut self.values.real;
+        r[5] = r[0] - r[2] * r[1];
+    }
+
+    /// d(xdot)/d(x) = -a, d(xdot)/d(u) = 1, d(x)/d(x) = 1, d(x)/d(u) = 0.
+    fn directional_derivative(
+        &self,
+        unknowns: &[usize],
+        knowns: &[usize],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let a = self.values.real[2];
+        for (slot, &unknown) in out.iter_mut().zip(unknowns) {
+            let mut sum = 0.0;
+            for (&known, &dv) in knowns.iter().zip(seed) {
+                sum += dv
+                    * match (unknown, known) {
+                        (5, 1) => -a,
+                        (5, 0) | (1, 1) => 1.0,
+                        _ => 0.0,
+                    };
+            }
+            *slot = sum;
+        }
+        Ok(())
+    }
+
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), ModelError> {
         let r = &mut self.values.real;
         if time >= r[4] {
@@ -171,6 +213,7 @@ impl Model for Toy {
             r[1] += dt * (r[0] - r[2] * r[1]);
             t += dt;
         }
+        self.update_outputs();
         Ok(())
     }
 }
