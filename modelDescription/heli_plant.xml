@@ -17,6 +17,14 @@
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
 
+  <ModelExchange
+    modelIdentifier="heli_plant"
+    completedIntegratorStepNotNeeded="true"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="true"/>
+
   <CoSimulation
     modelIdentifier="heli_plant"
     canHandleVariableCommunicationStepSize="true"
@@ -27,7 +35,7 @@
     canNotUseMemoryManagementFunctions="true"
     canGetAndSetFMUstate="true"
     canSerializeFMUstate="true"
-    providesDirectionalDerivative="false"/>
+    providesDirectionalDerivative="true"/>
 
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/><DisplayUnit name="deg" factor="57.29577951308232"/></Unit>

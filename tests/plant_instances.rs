@@ -108,10 +108,17 @@ fn wrong_guid_or_fmu_type_fail_instantiate_cleanly() {
         )
     };
     assert!(instantiate(&wrong_guid, raw::fmi2Type_fmi2CoSimulation).is_null());
-    assert!(instantiate(&guid, raw::fmi2Type_fmi2ModelExchange).is_null());
+    assert!(instantiate(&guid, 7).is_null());
     let logged = common::messages("raw_instantiate");
     assert!(logged.iter().any(|r| r.message.contains("fmuGUID")));
-    assert!(logged.iter().any(|r| r.message.contains("Co-Simulation")));
+    assert!(logged.iter().any(|r| {
+        r.message
+            .contains("fmuType = 7 is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)")
+    }));
+    // The plant declares Model Exchange: that interface works too.
+    let me = instantiate(&guid, raw::fmi2Type_fmi2ModelExchange);
+    assert!(!me.is_null());
+    unsafe { binding.fmi2FreeInstance(me) };
     // The right arguments work, and the instance frees cleanly.
     let ok = instantiate(&guid, raw::fmi2Type_fmi2CoSimulation);
     assert!(!ok.is_null());

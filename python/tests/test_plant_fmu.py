@@ -23,6 +23,7 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 import zipfile
+from ctypes import POINTER, c_double
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,14 +32,15 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.simulation import Input
 from fmpy.util import read_csv, write_csv
 from fmpy.validation import validate_fmu
 
 from heli_cosim.input_schedule import INPUT_NAMES, InputSchedule
 from heli_cosim.oracle_csv import OracleFile, read_oracle
-from heli_cosim.plant_oracle import STATE_NAMES, PlantSetup, simulate
+from heli_cosim.design_oracle import design_model
+from heli_cosim.plant_oracle import STATE_NAMES, PlantParams, PlantSetup, gravity_feedforward, simulate
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -405,3 +407,117 @@ def test_every_unit_is_declared(plant_fmu: Path) -> None:
         real = sv.find("Real")
         if real is not None:
             assert real.get("unit") or real.get("declaredType"), sv.get("name")
+
+
+# --- Model Exchange -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("scenario", ["gravity_fall", "staircase", "saturated_scaled"])
+def test_model_exchange_with_cvode_matches_the_oracle(
+    plant_fmu: Path, test_data_dir: Path, scenario: str
+) -> None:
+    # fmpy integrates the FMU's derivatives with CVode (BDF, its own step control); the FMU's
+    # RK4 plays no part. Measured worst angle errors at rtol 1e-12: 4e-11 to 1.5e-10 rad.
+    oracle = _oracle(test_data_dir, scenario)
+    result = simulate_fmu(
+        str(plant_fmu),
+        fmi_type="ModelExchange",
+        solver="CVode",
+        relative_tolerance=1e-12,
+        start_values=dict(oracle.start_values),
+        input=None if scenario == "gravity_fall" else oracle.schedule.to_fmpy_signals(STOP_TIME),
+        output_interval=0.1,
+    )
+    times = np.asarray(result["time"], dtype=np.float64)
+    assert times[-1] == pytest.approx(STOP_TIME)
+    expected = simulate(PlantSetup.from_fmu_start_values(oracle.start_values), oracle.schedule, times)
+    _assert_matches_oracle(times, _states(result), expected)
+
+
+@dataclass
+class _Model:
+    """A plant instance of fmpy's low-level Model Exchange API, in Continuous-Time Mode."""
+
+    fmu: FMU2Model
+    vr: dict[str, int]
+
+    def set_states(self, x: FloatArray) -> None:
+        states = np.ascontiguousarray(x, dtype=np.float64)
+        assert self.fmu.setContinuousStates(states.ctypes.data_as(POINTER(c_double)), 4) == 0
+
+    def derivatives(self) -> FloatArray:
+        dx = np.zeros(4)
+        assert self.fmu.getDerivatives(dx.ctypes.data_as(POINTER(c_double)), 4) == 0
+        return dx
+
+    def jacobian(self, unknowns: list[str], knowns: list[str]) -> FloatArray:
+        """Column by column: one fmi2GetDirectionalDerivative per known, seed 1."""
+        columns = [
+            self.fmu.getDirectionalDerivative(
+                [self.vr[u] for u in unknowns], [self.vr[k]], [1.0]
+            )
+            for k in knowns
+        ]
+        return np.array(columns, dtype=np.float64).T
+
+
+@pytest.fixture
+def me_model(plant_fmu: Path, tmp_path: Path) -> Iterator[_Model]:
+    description = read_model_description(str(plant_fmu))
+    unzipped = extract(str(plant_fmu), unzipdir=str(tmp_path / "me"))
+    fmu = FMU2Model(
+        guid=description.guid,
+        unzipDirectory=unzipped,
+        modelIdentifier=description.modelExchange.modelIdentifier,
+        instanceName="me",
+    )
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    vr = {v.name: v.valueReference for v in description.modelVariables}
+    # Held at the gravity feed-forward voltage, the operating point of the design model.
+    v_ff = gravity_feedforward(PlantParams(), 0.0)
+    fmu.setReal([vr["V_p"], vr["V_y"]], [float(v_ff[0]), float(v_ff[1])])
+    fmu.exitInitializationMode()
+    assert fmu.newDiscreteStates()[0] is False
+    fmu.enterContinuousTimeMode()
+    yield _Model(fmu, vr)
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+_STATES = list(STATE_NAMES)
+_ACCELERATIONS = ["pitch_acc", "yaw_acc"]
+_INPUTS = ["V_p", "V_y"]
+
+
+def test_directional_derivatives_at_rest_are_the_design_model(me_model: _Model) -> None:
+    # Oracle: python's own design model (design_oracle, from plant_oracle's equations).
+    a, b, _ = design_model(PlantParams())
+    derivatives = ["pitch_rate", "yaw_rate", *_ACCELERATIONS]
+    np.testing.assert_allclose(me_model.jacobian(derivatives, _STATES), a, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(me_model.jacobian(derivatives, _INPUTS), b, rtol=0, atol=1e-9)
+    # At rest on the feed-forward, the derivatives themselves vanish.
+    np.testing.assert_allclose(me_model.derivatives(), 0.0, atol=1e-12)
+
+
+def test_directional_derivatives_match_central_differences_of_the_derivatives(
+    me_model: _Model,
+) -> None:
+    x = np.array([0.4, -0.3, 0.9, -1.2])
+    me_model.set_states(x)
+    jac = me_model.jacobian(_ACCELERATIONS, _STATES)
+    h = 1e-6
+    for j in range(4):
+        step = np.zeros(4)
+        step[j] = h
+        me_model.set_states(x + step)
+        plus = me_model.derivatives()[2:]
+        me_model.set_states(x - step)
+        minus = me_model.derivatives()[2:]
+        np.testing.assert_allclose(jac[:, j], (plus - minus) / (2 * h), rtol=1e-6, atol=1e-7)
+    # The derivative of a state is the other state: der(pitch) = pitch_rate.
+    me_model.set_states(x)
+    np.testing.assert_array_equal(
+        me_model.jacobian(["pitch_rate", "yaw_rate"], _STATES), np.eye(4)[2:]
+    )

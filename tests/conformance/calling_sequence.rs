@@ -244,7 +244,13 @@ fn call(inst: &Instance<'_>, f: F, state: State, donor: &[u8]) -> fmi2Status {
                 s
             }
             F::GetDirectionalDerivative => {
-                let unknown = vrs(read_target(fmu, Kind::Real, State::StepComplete));
+                // An output with respect to an input (the standard's unknowns and knowns).
+                let unknown: Vec<u32> = d
+                    .of_access(Kind::Real)
+                    .filter(|v| v.causality == Causality::Output)
+                    .map(|v| v.vr)
+                    .take(1)
+                    .collect();
                 let known: Vec<u32> = d
                     .of_access(Kind::Real)
                     .filter(|v| v.causality == Causality::Input)

@@ -110,6 +110,10 @@ pub struct Description {
     pub start_time: f64,
     pub step_size: f64,
     pub variables: Vec<Variable>,
+    /// `<ModelExchange>` is declared.
+    pub model_exchange: bool,
+    /// Number of continuous states: the Reals with a `derivative` attribute.
+    pub n_states: usize,
 }
 
 impl Description {
@@ -211,6 +215,8 @@ pub fn parse(xml: &str) -> Result<Description, String> {
         start_time: 0.0,
         step_size: 1e-3,
         variables: Vec::new(),
+        model_exchange: false,
+        n_states: 0,
     };
     // Element path, to tell <Unknown> under InitialUnknowns from the others, and the Enumeration
     // type being read.
@@ -258,6 +264,9 @@ pub fn parse(xml: &str) -> Result<Description, String> {
                     provides_directional_derivative: flag(&a, "providesDirectionalDerivative"),
                 };
             }
+            "ModelExchange" => {
+                d.model_exchange = true;
+            }
             "Category" if parent == "LogCategories" => {
                 d.log_categories
                     .push(get(&a, "name").ok_or("Category without name")?.into());
@@ -286,6 +295,9 @@ pub fn parse(xml: &str) -> Result<Description, String> {
                 if parent == "ScalarVariable" =>
             {
                 let s = sv.take().ok_or("type element outside ScalarVariable")?;
+                if name == "Real" && get(&a, "derivative").is_some() {
+                    d.n_states += 1;
+                }
                 let kind = match name.as_str() {
                     "Real" => Kind::Real,
                     "Integer" => Kind::Integer,

@@ -23,6 +23,7 @@ pub const WARNING: fmi2Status = b::fmi2Status_fmi2Warning;
 pub const DISCARD: fmi2Status = b::fmi2Status_fmi2Discard;
 pub const ERROR: fmi2Status = b::fmi2Status_fmi2Error;
 pub const CO_SIMULATION: b::fmi2Type = b::fmi2Type_fmi2CoSimulation;
+pub const MODEL_EXCHANGE: b::fmi2Type = b::fmi2Type_fmi2ModelExchange;
 
 pub struct Fmu {
     pub description: Description,
@@ -97,13 +98,23 @@ impl Fmu {
     }
 
     pub fn try_instance(&self, name: &str, logging_on: bool) -> Option<Instance<'_>> {
+        self.try_instance_of(name, logging_on, CO_SIMULATION)
+    }
+
+    /// A new instance of either interface (`fmu_type`), or None if fmi2Instantiate refused.
+    pub fn try_instance_of(
+        &self,
+        name: &str,
+        logging_on: bool,
+        fmu_type: b::fmi2Type,
+    ) -> Option<Instance<'_>> {
         let sink = Arc::new(LogSink::default());
         let callbacks = Box::new(callbacks(&sink));
         let cname = CString::new(name).expect("instance name without NUL");
         let c = unsafe {
             self.lib.fmi2Instantiate(
                 cname.as_ptr(),
-                CO_SIMULATION,
+                fmu_type,
                 self.guid().as_ptr(),
                 c"file:///nonexistent/resources".as_ptr(),
                 &*callbacks,

@@ -84,6 +84,10 @@ fn instantiate_rejects_bad_arguments_with_one_message() {
             ("fmuType = 7", name.as_ptr(), 7, guid.as_ptr()),
         ];
         for (case, n, ty, g) in cases_list {
+            // Model Exchange is a valid fmuType for an FMU that declares it (model_exchange.rs).
+            if ty == b::fmi2Type_fmi2ModelExchange && fmu.description.model_exchange {
+                continue;
+            }
             for logging_on in [true, false] {
                 cases += 1;
                 let sink = LogSink::default();

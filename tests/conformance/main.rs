@@ -13,6 +13,8 @@
 //! - `state_pointers`: every kind of `fmi2FMUstate*` argument, and fmusim's save/restore calls.
 //! - `threads`: many instances stepped concurrently reproduce the sequential trajectories.
 //! - `logging`: the logger contract (one readable message per error, silence when off).
+//! - `model_exchange`: the Model Exchange state machine (section 3.2.3, every function in every
+//!   state), the state vector's arguments, event indicators, FMU states in Model Exchange.
 
 mod calling_sequence;
 mod checks;
@@ -23,6 +25,7 @@ mod forge;
 mod hostile;
 mod log_sink;
 mod logging;
+mod model_exchange;
 mod standard;
 mod state_pointers;
 mod threads;

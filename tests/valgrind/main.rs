@@ -1,5 +1,7 @@
 //! The workload that `tests/valgrind/run.sh` runs under valgrind memcheck: for every FMU,
-//! 1,000 cycles of instantiate / initialize / step / FMU state round trip / error paths / free.
+//! 1,000 cycles of instantiate / initialize / step / FMU state round trip / error paths / free,
+//! and for an FMU that declares Model Exchange as many Model Exchange lives (event and
+//! continuous-time mode, states, derivatives, directional derivatives, FMU state, an error).
 //! Without valgrind it is an ordinary (fast) test that the cycle works; under memcheck it must
 //! show zero definitely-lost bytes and zero invalid reads or writes.
 //!
@@ -19,7 +21,7 @@ mod log_sink;
 use std::ffi::c_char;
 
 use description::{Causality, Kind};
-use fmu::{CO_SIMULATION, ERROR, Fmu, OK};
+use fmu::{CO_SIMULATION, ERROR, Fmu, MODEL_EXCHANGE, OK};
 
 fn cycles() -> usize {
     std::env::var("HELI_MEMCHECK_CYCLES")
@@ -34,6 +36,19 @@ fn vrs(fmu: &Fmu, c: Causality) -> Vec<u32> {
         .filter(|v| v.causality == c)
         .map(|v| v.vr)
         .collect()
+}
+
+/// FMU state round trip: get, serialize, deserialize, set, free the copy. Returns the first
+/// state (still live) and its bytes.
+fn state_round_trip(inst: &fmu::Instance<'_>) -> (fmu::fmi2FMUstate, Vec<u8>) {
+    let (s, st) = inst.get_state();
+    assert_eq!(s, OK);
+    let bytes = inst.serialize(st);
+    let (s, mut copy) = inst.deserialize(&bytes);
+    assert_eq!(s, OK);
+    assert_eq!(inst.set_state(copy), OK);
+    assert_eq!(inst.free_state(&mut copy), OK);
+    (st, bytes)
 }
 
 /// One life of one instance, through the normal path and some error paths.
@@ -56,14 +71,7 @@ fn cycle(fmu: &Fmu, n: usize) {
         assert_eq!(s, OK);
         assert!(y.iter().all(|x| x.is_finite()));
     }
-    // FMU state round trip: get, serialize, deserialize, set, free both.
-    let (s, mut st) = inst.get_state();
-    assert_eq!(s, OK);
-    let bytes = inst.serialize(st);
-    let (s, mut copy) = inst.deserialize(&bytes);
-    assert_eq!(s, OK);
-    assert_eq!(inst.set_state(copy), OK);
-    assert_eq!(inst.free_state(&mut copy), OK);
+    let (mut st, bytes) = state_round_trip(&inst);
     // Overwrite a live state in place, then leave it for fmi2FreeInstance to release.
     assert_eq!(unsafe { inst.lib().fmi2GetFMUstate(inst.c, &mut st) }, OK);
     // Error paths: a corrupted state, an unknown reference, a bad step, a bad category.
@@ -113,12 +121,98 @@ fn cycle(fmu: &Fmu, n: usize) {
     }
 }
 
+/// One Model Exchange life: the importer's integration loop for a few explicit Euler steps.
+fn me_cycle(fmu: &Fmu, n: usize) {
+    let d = &fmu.description;
+    let nx = d.n_states;
+    let inputs = vrs(fmu, Causality::Input);
+    let outputs = vrs(fmu, Causality::Output);
+    let inst = fmu
+        .try_instance_of(
+            &format!("memcheck-me-{n}"),
+            !n.is_multiple_of(10),
+            MODEL_EXCHANGE,
+        )
+        .expect("Model Exchange instance");
+    let lib = inst.lib();
+    assert_eq!(inst.setup(), OK);
+    assert_eq!(inst.enter_init(), OK);
+    assert!(inst.exit_init() <= fmu::WARNING);
+    let mut info = fmi::fmi2::binding::fmi2EventInfo {
+        newDiscreteStatesNeeded: 0,
+        terminateSimulation: 0,
+        nominalsOfContinuousStatesChanged: 0,
+        valuesOfContinuousStatesChanged: 0,
+        nextEventTimeDefined: 0,
+        nextEventTime: 0.0,
+    };
+    let mut x = vec![0.0; nx];
+    let mut dx = vec![0.0; nx];
+    unsafe {
+        assert_eq!(lib.fmi2NewDiscreteStates(inst.c, &mut info), OK);
+        assert_eq!(lib.fmi2EnterContinuousTimeMode(inst.c), OK);
+        assert_eq!(lib.fmi2GetContinuousStates(inst.c, x.as_mut_ptr(), nx), OK);
+        let h = 1e-3;
+        for k in 0..3 {
+            let u = vec![0.01 * (k + n % 7) as f64; inputs.len()];
+            assert_eq!(inst.set_real(&inputs, &u), OK);
+            assert_eq!(lib.fmi2GetDerivatives(inst.c, dx.as_mut_ptr(), nx), OK);
+            for (xi, di) in x.iter_mut().zip(&dx) {
+                *xi += h * di;
+            }
+            assert_eq!(
+                lib.fmi2SetTime(inst.c, d.start_time + (k + 1) as f64 * h),
+                OK
+            );
+            assert_eq!(lib.fmi2SetContinuousStates(inst.c, x.as_ptr(), nx), OK);
+            let (mut event, mut stop) = (0, 0);
+            assert_eq!(
+                lib.fmi2CompletedIntegratorStep(inst.c, 1, &mut event, &mut stop),
+                OK
+            );
+            assert_eq!(inst.get_real(&outputs).0, OK);
+        }
+        if d.capabilities.provides_directional_derivative {
+            let mut out = vec![0.0; outputs.len()];
+            let seed = vec![1.0; inputs.len()];
+            assert_eq!(
+                lib.fmi2GetDirectionalDerivative(
+                    inst.c,
+                    outputs.as_ptr(),
+                    outputs.len(),
+                    inputs.as_ptr(),
+                    inputs.len(),
+                    seed.as_ptr(),
+                    out.as_mut_ptr()
+                ),
+                OK
+            );
+        }
+        let (mut st, _) = state_round_trip(&inst);
+        assert_eq!(inst.free_state(&mut st), OK);
+        // An error (wrong nx), recovery, termination.
+        assert_eq!(
+            lib.fmi2SetContinuousStates(inst.c, x.as_ptr(), nx + 1),
+            ERROR
+        );
+        assert_eq!(inst.reset(), OK);
+        assert_eq!(inst.setup(), OK);
+        assert_eq!(inst.enter_init(), OK);
+        assert!(inst.exit_init() <= fmu::WARNING);
+        assert_eq!(lib.fmi2EnterEventMode(inst.c), OK);
+        assert_eq!(inst.terminate(), OK);
+    }
+}
+
 #[test]
 fn instantiate_step_free_cycles() {
     let n = cycles();
     for fmu in fmu::all() {
         for i in 0..n {
             cycle(fmu, i);
+            if fmu.description.model_exchange {
+                me_cycle(fmu, i);
+            }
         }
         eprintln!("{}: {n} cycles", fmu.id());
     }

@@ -197,6 +197,51 @@ pub enum Function {
 }
 
 impl Function {
+    /// Every function, in declaration order.
+    pub const ALL: [Function; 41] = [
+        Function::SetDebugLogging,
+        Function::FreeInstance,
+        Function::SetupExperiment,
+        Function::EnterInitializationMode,
+        Function::ExitInitializationMode,
+        Function::Terminate,
+        Function::Reset,
+        Function::GetReal,
+        Function::GetInteger,
+        Function::GetBoolean,
+        Function::GetString,
+        Function::SetReal,
+        Function::SetInteger,
+        Function::SetBoolean,
+        Function::SetString,
+        Function::GetFMUstate,
+        Function::SetFMUstate,
+        Function::FreeFMUstate,
+        Function::SerializedFMUstateSize,
+        Function::SerializeFMUstate,
+        Function::DeSerializeFMUstate,
+        Function::GetDirectionalDerivative,
+        Function::SetRealInputDerivatives,
+        Function::GetRealOutputDerivatives,
+        Function::DoStep,
+        Function::CancelStep,
+        Function::GetStatus,
+        Function::GetRealStatus,
+        Function::GetIntegerStatus,
+        Function::GetBooleanStatus,
+        Function::GetStringStatus,
+        Function::EnterEventMode,
+        Function::NewDiscreteStates,
+        Function::EnterContinuousTimeMode,
+        Function::CompletedIntegratorStep,
+        Function::SetTime,
+        Function::SetContinuousStates,
+        Function::GetDerivatives,
+        Function::GetEventIndicators,
+        Function::GetContinuousStates,
+        Function::GetNominalsOfContinuousStates,
+    ];
+
     pub fn name(self) -> &'static str {
         match self {
             Function::SetDebugLogging => "fmi2SetDebugLogging",
@@ -389,54 +434,10 @@ mod tests {
 
     #[test]
     fn every_allowed_state_belongs_to_the_interface() {
-        use Function::*;
-        let all = [
-            SetDebugLogging,
-            FreeInstance,
-            SetupExperiment,
-            EnterInitializationMode,
-            ExitInitializationMode,
-            Terminate,
-            Reset,
-            GetReal,
-            GetInteger,
-            GetBoolean,
-            GetString,
-            SetReal,
-            SetInteger,
-            SetBoolean,
-            SetString,
-            GetFMUstate,
-            SetFMUstate,
-            FreeFMUstate,
-            SerializedFMUstateSize,
-            SerializeFMUstate,
-            DeSerializeFMUstate,
-            GetDirectionalDerivative,
-            SetRealInputDerivatives,
-            GetRealOutputDerivatives,
-            DoStep,
-            CancelStep,
-            GetStatus,
-            GetRealStatus,
-            GetIntegerStatus,
-            GetBooleanStatus,
-            GetStringStatus,
-            EnterEventMode,
-            NewDiscreteStates,
-            EnterContinuousTimeMode,
-            CompletedIntegratorStep,
-            SetTime,
-            SetContinuousStates,
-            GetDerivatives,
-            GetEventIndicators,
-            GetContinuousStates,
-            GetNominalsOfContinuousStates,
-        ];
         for interface in [Interface::ModelExchange, Interface::CoSimulation] {
-            for f in all {
+            for f in Function::ALL {
                 for s in CallingState::ALL {
-                    if f.allowed_in(interface).contains(s) && f != FreeInstance {
+                    if f.allowed_in(interface).contains(s) && f != Function::FreeInstance {
                         assert!(s.belongs_to(interface), "{} in {}", f.name(), s.name());
                     }
                 }

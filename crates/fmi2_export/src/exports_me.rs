@@ -90,6 +90,7 @@ pub unsafe fn set_continuous_states<M: Model>(
     let f = Function::SetContinuousStates;
     unsafe {
         with_instance(table, c, f, true, |inst| {
+            inst.check_nx(nx)?;
             let x = c_slice(x, nx, "x[]")?;
             inst.logger().call(|| format!("{}(x={x:?})", f.name()));
             inst.set_continuous_states(x).map(ok)
@@ -113,6 +114,7 @@ pub unsafe fn state_vector<M: Model>(
                 Function::GetNominalsOfContinuousStates => "x_nominal[]",
                 _ => "x[]",
             };
+            inst.check_nx(nx)?;
             let out = c_slice_mut(out, nx, name)?;
             inst.logger()
                 .call(|| format!("{}(nx={nx})", function.name()));

@@ -32,7 +32,9 @@ impl<M: Model> Instance<M> {
         M::info().states.len()
     }
 
-    fn check_nx(&self, given: usize) -> Result<(), Fmi2Error> {
+    /// nx must be the model's number of states; checked before the array is touched (a wrong
+    /// nx says nothing about how long the importer's array really is).
+    pub(crate) fn check_nx(&self, given: usize) -> Result<(), Fmi2Error> {
         if given != self.n_states() {
             return Err(Fmi2Error::Count {
                 what: "nx",
