@@ -448,13 +448,15 @@ fn absurd_parameters_fail_cleanly() {
 
     // mode and mode_number naming different laws: rejected, naming both; a mode_number that
     // is no item's number is refused when set.
-    let name = "ctrl_mode_contradiction";
-    let mut fmu = instantiate(&import, name);
+    let mut fmu = instantiate(&import, "ctrl_mode_number_range");
     fmu.enter_init(0.0, None).unwrap();
     assert!(
         fmu.set_integer(&[vr(&import, "mode_number")], &[3])
             .is_err()
     );
+    let name = "ctrl_mode_contradiction";
+    let mut fmu = instantiate(&import, name);
+    fmu.enter_init(0.0, None).unwrap();
     fmu.set_integer(&[vr(&import, "mode"), vr(&import, "mode_number")], &[2, 1])
         .unwrap();
     assert!(matches!(fmu.exit_init(), Err(Fmi2Error::Error)));
