@@ -386,6 +386,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted; nothing was written", file=sys.stderr)
         return 130
+    except OSError as e:  # the connection to the scheduler lost during the run
+        print(f"{PROG}: error: {type(e).__name__}: {e} (was the scheduler stopped?); nothing was written", file=sys.stderr)
+        return 1
     return 0
 
 

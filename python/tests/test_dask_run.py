@@ -23,7 +23,7 @@ from distributed import Client, LocalCluster
 
 from heli_cosim.rust_binaries import design_binary, sweep_binary
 
-SAMPLES = 200
+SAMPLES = 400
 SWEEP = ["--samples", str(SAMPLES), "--seed", "5", "--controllers", "pi_sfb_pio,lqr"]
 #: The summary's line with the wall time and the number of workers: the only one that differs.
 TIMING = re.compile(r"^\d+ closed-loop runs in .* wall time on \d+ workers")
@@ -73,11 +73,11 @@ def assert_same_sweep(local: Path, dask: Path) -> None:
 def test_sweep_on_the_cluster_is_the_local_sweep(
     project_root: Path, cluster: LocalCluster, local_sweep: Path, plant_fmu: Path, tmp_path: Path
 ) -> None:
-    """200 samples x 2 controllers in 8 shards, binary and FMUs uploaded to the workers."""
+    """400 samples x 2 controllers in 8 shards, binary and FMUs uploaded to the workers."""
     done = client_run(project_root, *sweep_args(project_root, plant_fmu.parent, cluster.scheduler_address,
-                                                 tmp_path, "--shard-size", "25"))  # fmt: skip
+                                                 tmp_path, "--shard-size", "50"))  # fmt: skip
     assert done.returncode == 0, done.stderr
-    assert "200 samples in 8 shards on 2 workers" in done.stderr
+    assert "400 samples in 8 shards on 2 workers" in done.stderr
     assert_same_sweep(local_sweep, tmp_path)
     assert "on 2 workers" in (tmp_path / "summary.md").read_text()
 
@@ -131,12 +131,12 @@ def test_a_killed_worker_loses_nothing(
         proc = subprocess.Popen(
             [sys.executable, "-m", "heli_cosim.dask_run",
              *sweep_args(project_root, plant_fmu.parent, cluster.scheduler_address, tmp_path,
-                         "--shard-size", "10", "--ship", "shared")],
+                         "--shard-size", "100", "--ship", "shared")],
             cwd=project_root, env=os.environ | {"PYTHONPATH": str(project_root / "python")},
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         )  # fmt: skip
-        # The victim: a worker seen running the same shard twice, 1 s apart (so the client, which
-        # looks every 0.25 s, has seen it too).
+        # The victim: a worker seen holding the same shard twice, 0.5 s apart (so the client,
+        # which looks every 0.25 s, has seen it too). A shard is 200 runs: about 1.3 s.
         victim: str | None = None
         shard: str | None = None
         seen: dict[str, tuple[str, float]] = {}
@@ -146,7 +146,7 @@ def test_a_killed_worker_loses_nothing(
             for w, key in now.items():
                 if seen.get(w, ("", 0.0))[0] != key:
                     seen[w] = (key, time.monotonic())
-                elif time.monotonic() - seen[w][1] > 1.0:
+                elif time.monotonic() - seen[w][1] > 0.5:
                     victim, shard = w, key
             if victim is not None:
                 os.kill(pids[victim], signal.SIGKILL)
