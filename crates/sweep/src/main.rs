@@ -15,7 +15,9 @@ use heli_models::experiment::{Experiment, Flow, Outcome, Record};
 use heli_models::metrics::{AxisMetrics, RunMetrics};
 use heli_sweep::fmus::FmuPaths;
 use heli_sweep::master::Master;
-use heli_sweep::output::{TRAJECTORY_COLUMNS, TrajectoryWriter, read_samples, write_samples};
+use heli_sweep::output::{
+    SamplesWriter, TRAJECTORY_COLUMNS, TrajectoryWriter, read_samples, write_samples,
+};
 use heli_sweep::summary::{markdown, summarize};
 use heli_sweep::sweep::{self, SweepConfig, SweepOutcome};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -258,6 +260,7 @@ fn run(cli: Cli) -> Result<()> {
                     let nominal = Master::new(&cfg.fmus, "nominal")?.nominal_parameters();
                     let outcome = sweep::from_rows(&cfg, read_samples(&rows)?, &nominal)
                         .with_context(|| format!("{}", rows.display()))?;
+                    write_samples(&out.join("samples.csv"), &outcome.results, cfg.t_stop)?;
                     write_report(&cfg, &outcome, wall_time.unwrap_or(f64::NAN), &out)
                 }
                 None => sweep_command(&cfg, &out),
@@ -351,19 +354,22 @@ fn sweep_command(cfg: &SweepConfig, out: &Path) -> Result<()> {
         .expect("a valid template")
         .progress_chars("=> "),
     );
+    let samples_csv = out.join("samples.csv");
+    // The rows are written as the runs finish (in row order), not held until the end.
+    let mut rows = SamplesWriter::create(&samples_csv, cfg.t_stop)?;
     let t0 = Instant::now();
-    let outcome = sweep::run(cfg, &stop, |_| bar.inc(1))?;
+    let outcome = sweep::run_streaming(cfg, &stop, |_| bar.inc(1), |r| rows.row(r))?;
     let wall = t0.elapsed().as_secs_f64();
+    rows.finish()?;
     bar.finish_and_clear();
     write_report(cfg, &outcome, wall, out)
 }
 
-/// Writes samples.csv and summary.md of `outcome` into `out`, and prints the summary; `wall` is
-/// the wall time of the runs (s).
+/// Writes summary.md of `outcome` (whose samples.csv is written) into `out`, and prints the
+/// summary; `wall` is the wall time of the runs (s).
 fn write_report(cfg: &SweepConfig, outcome: &SweepOutcome, wall: f64, out: &Path) -> Result<()> {
     let nominal = Master::new(&cfg.fmus, "nominal")?.nominal_parameters();
     let samples_csv = out.join("samples.csv");
-    write_samples(&samples_csv, &outcome.results, cfg.t_stop)?;
     let summaries: Vec<_> = cfg
         .controllers
         .iter()
