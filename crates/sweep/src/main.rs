@@ -260,10 +260,8 @@ fn run(cli: Cli) -> Result<()> {
                     let nominal = Master::new(&cfg.fmus, "nominal")?.nominal_parameters();
                     let outcome = sweep::from_rows(&cfg, read_samples(&rows)?, &nominal)
                         .with_context(|| format!("{}", rows.display()))?;
-                    let samples_csv = out.join("samples.csv");
-                    write_samples(&samples_csv, &outcome.results, cfg.t_stop)?;
-                    let wall = wall_time.unwrap_or(f64::NAN);
-                    write_report(&cfg, &outcome, wall, &samples_csv, &out)
+                    write_samples(&out.join("samples.csv"), &outcome.results, cfg.t_stop)?;
+                    write_report(&cfg, &outcome, wall_time.unwrap_or(f64::NAN), &out)
                 }
                 None => sweep_command(&cfg, &out),
             }
@@ -372,19 +370,14 @@ fn sweep_command(cfg: &SweepConfig, out: &Path) -> Result<()> {
     let wall = t0.elapsed().as_secs_f64();
     rows.finish()?;
     bar.finish_and_clear();
-    write_report(cfg, &outcome, wall, &samples_csv, out)
+    write_report(cfg, &outcome, wall, out)
 }
 
-/// Writes summary.md of `outcome` into `out` and prints the summary; `wall` is the wall time of
-/// the runs (s); `samples_csv` is where the caller wrote the rows.
-fn write_report(
-    cfg: &SweepConfig,
-    outcome: &SweepOutcome,
-    wall: f64,
-    samples_csv: &Path,
-    out: &Path,
-) -> Result<()> {
+/// Writes summary.md of `outcome` (whose samples.csv is written) into `out`, and prints the
+/// summary; `wall` is the wall time of the runs (s).
+fn write_report(cfg: &SweepConfig, outcome: &SweepOutcome, wall: f64, out: &Path) -> Result<()> {
     let nominal = Master::new(&cfg.fmus, "nominal")?.nominal_parameters();
+    let samples_csv = out.join("samples.csv");
     let summaries: Vec<_> = cfg
         .controllers
         .iter()

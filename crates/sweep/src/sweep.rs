@@ -212,6 +212,8 @@ pub fn run(
 struct InOrder {
     /// The ranks of the sweep's controllers, in row order.
     ranks: Vec<usize>,
+    /// The sweep's first sample.
+    first: u64,
     /// Position of the next row to hand on.
     next: u64,
     pending: BTreeMap<(u64, usize), SampleResult>,
@@ -223,6 +225,7 @@ impl InOrder {
         ranks.sort_unstable();
         InOrder {
             ranks,
+            first: cfg.first,
             next: 0,
             pending: BTreeMap::new(),
         }
@@ -237,7 +240,10 @@ impl InOrder {
         self.pending.insert(Self::key(&r), r);
         let n = self.ranks.len() as u64;
         while let Some(entry) = self.pending.first_entry() {
-            let expected = (self.next / n, self.ranks[(self.next % n) as usize]);
+            let expected = (
+                self.first + self.next / n,
+                self.ranks[(self.next % n) as usize],
+            );
             if *entry.key() != expected {
                 break;
             }

@@ -100,41 +100,6 @@ fn results_do_not_depend_on_the_number_of_workers() {
     }
 }
 
-/// The rows a streaming sweep hands on come in the order of the sorted results (sample index,
-/// then the controllers' order in `experiments/cases.toml`, here the reverse of the order they
-/// are given in), and are the same as the results of a sweep on one worker, sorted
-/// independently here.
-#[test]
-fn streamed_rows_come_in_row_order() {
-    let mut cfg = config(2, 8);
-    cfg.controllers.reverse();
-    let mut rows = Vec::new();
-    let streamed = sweep::run_streaming(
-        &cfg,
-        &AtomicBool::new(false),
-        |_| {},
-        |r| {
-            rows.push(r.clone());
-            Ok(())
-        },
-    )
-    .unwrap();
-    let mut one = sweep::run(&config(1, 8), &AtomicBool::new(false), |_| {}).unwrap();
-    let position = |name: &str| {
-        experiments()
-            .controllers
-            .iter()
-            .position(|c| c.name == name)
-            .unwrap()
-    };
-    one.results
-        .sort_by_key(|r| (r.index, position(&r.controller.name)));
-    assert_eq!(rows.len(), 16);
-    assert!(same(&rows, &streamed.results));
-    assert!(same(&rows, &one.results));
-    assert_eq!(rows[0].controller.name, "pi_sfb_pio");
-}
-
 /// Shards (`--first`) run exactly the samples of the full sweep: their rows, concatenated in
 /// sample order, are the full sweep's samples.csv byte for byte. The rows read back (as a
 /// cluster run gathers them) give the same file and the same summary, and rows missing, twice,
@@ -202,6 +167,69 @@ fn shards_write_the_rows_of_the_full_sweep() {
         ..config(2, 7)
     };
     assert!(refused(full.results.clone(), other_seed).contains("seed 12"));
+}
+
+/// A shard streams its rows as they come, like a sweep from 0: on one worker, the first row is
+/// handed on with the first result (not held until the end), and the rows are its results.
+#[test]
+fn a_shard_streams_its_rows() {
+    let shard = SweepConfig {
+        first: 5,
+        ..config(1, 3)
+    };
+    let arrived = std::cell::Cell::new(0);
+    let mut at_first_row = None;
+    let mut rows = Vec::new();
+    let part = sweep::run_streaming(
+        &shard,
+        &AtomicBool::new(false),
+        |_| arrived.set(arrived.get() + 1),
+        |r| {
+            at_first_row.get_or_insert(arrived.get());
+            rows.push(r.clone());
+            Ok(())
+        },
+    )
+    .unwrap();
+    assert_eq!(at_first_row, Some(1));
+    assert_eq!(rows.len(), 6);
+    assert!(same(&rows, &part.results));
+    assert_eq!(rows[0].index, 5);
+}
+
+/// The rows a streaming sweep hands on come in the order of the sorted results (sample index,
+/// then the controllers' order in `experiments/cases.toml`, here the reverse of the order they
+/// are given in), and are the same as the results of a sweep on one worker, sorted
+/// independently here.
+#[test]
+fn streamed_rows_come_in_row_order() {
+    let mut cfg = config(2, 8);
+    cfg.controllers.reverse();
+    let mut rows = Vec::new();
+    let streamed = sweep::run_streaming(
+        &cfg,
+        &AtomicBool::new(false),
+        |_| {},
+        |r| {
+            rows.push(r.clone());
+            Ok(())
+        },
+    )
+    .unwrap();
+    let mut one = sweep::run(&config(1, 8), &AtomicBool::new(false), |_| {}).unwrap();
+    let position = |name: &str| {
+        experiments()
+            .controllers
+            .iter()
+            .position(|c| c.name == name)
+            .unwrap()
+    };
+    one.results
+        .sort_by_key(|r| (r.index, position(&r.controller.name)));
+    assert_eq!(rows.len(), 16);
+    assert!(same(&rows, &streamed.results));
+    assert!(same(&rows, &one.results));
+    assert_eq!(rows[0].controller.name, "pi_sfb_pio");
 }
 
 /// Setting the stop flag (what Ctrl-C does) ends the sweep early with the finished runs, each
