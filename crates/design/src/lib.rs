@@ -23,6 +23,7 @@ pub mod hinf;
 pub mod linalg;
 pub mod nelder_mead;
 pub mod paper_check;
+pub mod robust;
 pub mod state_space;
 pub mod step_response;
 pub mod store;

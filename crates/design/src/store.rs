@@ -19,6 +19,7 @@ use heli_models::controller::PiSfbGains;
 use serde_json::{Map, Value, json};
 
 use crate::claims::{Assessment, ClaimsProblem, check_claims};
+use crate::robust;
 
 /// Writes `gains` as start values into the model description at `path`.
 pub fn write_gains(path: &Path, gains: &PiSfbGains) -> Result<(), String> {
@@ -65,6 +66,46 @@ pub fn claims_parameter_set(problem: &ClaimsProblem, a: &Assessment) -> String {
             "b": [number(d.b[0]), number(d.b[1])],
         },
         "achieved": achieved,
+    });
+    let mut text = serde_json::to_string_pretty(&set).unwrap_or_default();
+    text.push('\n');
+    text
+}
+
+/// The robust design's parameter set, as JSON text: its start values, design variables and
+/// worst case on the plants it was checked on (for reading only).
+pub fn robust_parameter_set(a: &robust::Assessment) -> String {
+    let mut start = Map::new();
+    for (name, value) in a.design.start_values(&a.gains) {
+        if let heli_models::cases::StartValue::Real(x) = value {
+            start.insert(name, number(x));
+        }
+    }
+    let d = &a.design;
+    let w = &a.worst;
+    let pair = |e: &[robust::Extreme; 2]| json!([number(e[0].value), number(e[1].value)]);
+    let set = json!({
+        "objective": "robust",
+        "note": "written by `cargo xtask design --objective robust --write-set PATH`; controller_start are heli_controller.fmu start values (mode pi_sfb_pio)",
+        "controller_start": start,
+        "design": {
+            "q_position": [number(d.lqi.q_position[0]), number(d.lqi.q_position[1])],
+            "q_rate": [number(d.q_rate[0]), number(d.q_rate[1])],
+            "q_integral": [number(d.lqi.q_integral[0]), number(d.lqi.q_integral[1])],
+            "decay": number(d.lqi.decay),
+            "b": [number(d.lqi.b[0]), number(d.lqi.b[1])],
+            "observer_weight": number(d.observer_weight),
+            "observer_decay": number(d.observer_decay),
+            "T_aw": number(d.t_aw),
+        },
+        "achieved": {
+            "plants": w.plants,
+            "gamma": number(a.gamma),
+            "worst_overshoot_percent": pair(&w.overshoot_percent),
+            "worst_settling_time": pair(&w.settling_time),
+            "worst_late_error": pair(&w.late_error),
+            "runs_not_completed": w.failures,
+        },
     });
     let mut text = serde_json::to_string_pretty(&set).unwrap_or_default();
     text.push('\n');

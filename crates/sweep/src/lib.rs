@@ -6,6 +6,7 @@ pub mod closed_loop;
 pub mod fmus;
 pub mod master;
 pub mod output;
+pub mod robust_check;
 pub mod sampling;
 pub mod stats;
 pub mod summary;

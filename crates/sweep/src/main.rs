@@ -10,12 +10,14 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Parser, Subcommand};
+use heli_design::robust::{self, PlantOutcomes, WorstCase};
 use heli_models::cases::{self, Case, Controller, Plant};
 use heli_models::experiment::{Experiment, Flow, Outcome, Record};
 use heli_models::metrics::{AxisMetrics, RunMetrics};
 use heli_sweep::fmus::FmuPaths;
 use heli_sweep::master::Master;
 use heli_sweep::output::{TRAJECTORY_COLUMNS, TrajectoryWriter, write_samples};
+use heli_sweep::robust_check::{self, CheckConfig};
 use heli_sweep::summary::{markdown, summarize};
 use heli_sweep::sweep::{self, SweepConfig};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -96,6 +98,28 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The robust design's bounds checked on random plants of the box through the FMUs: the
+    /// paper's step, the hardware step with the limits on and the paper's disturbance on each
+    /// plant; prints the worst case of each bound with its plant.
+    RobustCheck {
+        /// Number of plants drawn (each parameter uniform in nominal x [1 - spread, 1 + spread],
+        /// sample i from stream i of the seed, as the sweep draws them).
+        #[arg(long, default_value_t = 10_000)]
+        samples: u64,
+        #[arg(long, default_value_t = 0.2)]
+        spread: f64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// A controller of experiments/cases.toml.
+        #[arg(long, default_value = "pi_sfb_pio")]
+        controller: String,
+        /// Worker threads (default: every core).
+        #[arg(long)]
+        workers: Option<usize>,
+        /// Also write the report (markdown) to this file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// The step-response metrics of a trajectory CSV (the columns of `trajectory`), as JSON.
     Metrics {
         /// The case whose reference and disturbance window the metrics use.
@@ -131,6 +155,32 @@ fn plant(name: &str) -> Result<&'static Plant> {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::RobustCheck {
+            samples,
+            spread,
+            seed,
+            controller,
+            workers,
+            out,
+        } => {
+            if samples == 0 {
+                bail!("--samples must be at least 1");
+            }
+            if !(0.0..1.0).contains(&spread) {
+                bail!("--spread must be in [0, 1), not {spread}");
+            }
+            let cfg = CheckConfig {
+                fmus: FmuPaths::in_dir(&cli.dist)?,
+                samples,
+                spread,
+                seed,
+                controller: lookup(cases::experiments().controller(&controller))?,
+                workers: workers.unwrap_or_else(|| {
+                    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+                }),
+            };
+            robust_check_command(&cfg, out.as_deref())
+        }
         Command::Metrics {
             case: key,
             trajectory,
@@ -306,6 +356,55 @@ fn metrics_json(m: &RunMetrics) -> Value {
         })
     };
     json!({"pitch": axis(&m.pitch), "yaw": axis(&m.yaw), "peak_v": [number(m.peak_v[0]), number(m.peak_v[1])]})
+}
+
+fn robust_check_command(cfg: &CheckConfig, out: Option<&Path>) -> Result<()> {
+    let stop = AtomicBool::new(false);
+    let bar = ProgressBar::new(cfg.samples);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} plants ({per_sec}, eta {eta})",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    let t0 = Instant::now();
+    let results = robust_check::run(cfg, &stop, |_| bar.inc(1))?;
+    let wall = t0.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let plants: Vec<PlantOutcomes> = results.into_iter().map(|(_, p)| p).collect();
+    let worst = WorstCase::of(&plants);
+    let violating = |check: &dyn Fn(&WorstCase) -> bool| {
+        plants
+            .iter()
+            .filter(|p| !check(&WorstCase::of(std::slice::from_ref(p))))
+            .count()
+    };
+    let b = robust::BOUNDS;
+    let over = violating(&|w| w.failures == 0 && w.worst_overshoot() <= b.overshoot_percent);
+    let settle = violating(&|w| w.failures == 0 && w.worst_settling() <= b.settling_time);
+    let reject = violating(&|w| w.failures == 0 && w.worst_late_error() <= b.rejection);
+    let all = violating(&|w| w.meets(&b));
+    let report = format!(
+        "## Robust check: controller {} ({}), {} plants (+-{} %, seed {}), {} runs of {} s through the FMUs in {wall:.1} s on {} workers\n\n\
+         plants outside a bound: overshoot {over}, settling {settle}, rejection {reject}; any bound {all}\n\n\
+         worst case of each bound (parameters as factors on nominal):\n\n```text\n{}```\n",
+        cfg.controller.name,
+        cfg.controller.title,
+        plants.len(),
+        100.0 * cfg.spread,
+        cfg.seed,
+        plants.len() * robust::SCENARIOS.len(),
+        cases::experiments().t_stop,
+        cfg.workers,
+        worst.report(),
+    );
+    println!("{report}");
+    if let Some(path) = out {
+        std::fs::write(path, &report).with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("heli_sweep: wrote {}", path.display());
+    }
+    Ok(())
 }
 
 fn sweep_command(cfg: &SweepConfig, out: &Path) -> Result<()> {

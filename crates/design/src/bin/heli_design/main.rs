@@ -5,12 +5,16 @@
 //!   defaults (its model description); `--check-paper` analyses the paper's printed gains;
 //! - `--objective claims`: the design that meets the paper's claims on the nonlinear plant
 //!   within the actuator limits (`claims.rs`); `--write-set PATH` stores it as a parameter set;
+//! - `--objective robust`: the design that keeps the bounds on every plant of the +-20 % box
+//!   of the ten physical parameters (`robust.rs`); `--write-set PATH` stores it as a parameter
+//!   set, `--trade-off PATH` the candidates of its last round (CSV);
 //! - `--bench`: evaluations per second of the tuning against scipy + slycot (`bench.rs`);
 //! - `--probe` (hidden): the oracle interface the Python tests drive (`probe.rs`).
 
 mod bench;
 mod claims;
 mod probe;
+mod robust;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -41,12 +45,17 @@ const CONTROLLER_DESCRIPTION: &str = concat!(
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Objective {
     /// The paper's: minimise J = ||T_wu||_inf (w at the plant input, u the controller output)
-    /// with every closed-loop pole at Re <= -1, on the linear design model.
+    /// with every closed-loop pole at Re <= -1, on the linear design model (alias: paper).
+    #[value(alias = "paper")]
     Robustness,
     /// Gains and setpoint weights meeting the paper's claims on the nonlinear plant: overshoot
     /// <= 1 %, settling time and ISE below the LQR's, gamma >= 0.5, the +-20 % plants,
     /// disturbance rejection, 24 V / 15 V limits with anti-windup.
     Claims,
+    /// Gains, setpoint weights and anti-windup keeping overshoot <= 1 %, 2 % settling <= 1.5 s,
+    /// the disturbance rejected within 2 s and gamma >= 0.5 on every plant whose ten physical
+    /// parameters lie independently in nominal x [0.8, 1.2].
+    Robust,
 }
 
 #[derive(Parser)]
@@ -74,10 +83,21 @@ struct Cli {
     /// [default: 600]
     #[arg(long, value_name = "N")]
     evaluations: Option<usize>,
-    /// Claims: write the parameter set (JSON) to PATH (the committed one is
-    /// experiments/claims_set.json).
+    /// Claims, robust: write the parameter set (JSON) to PATH (the committed ones are
+    /// experiments/claims_set.json and experiments/robust_set.json).
     #[arg(long, value_name = "PATH")]
     write_set: Option<PathBuf>,
+    /// Robust: rounds of search and check on the box's vertices and fresh points.
+    /// [default: 4]
+    #[arg(long, value_name = "N")]
+    rounds: Option<usize>,
+    /// Robust: worker threads of the in-process evaluation [default: every core].
+    #[arg(long, value_name = "N")]
+    workers: Option<usize>,
+    /// Robust: write every candidate of the last round (worst overshoot, worst settling time)
+    /// as CSV to PATH, for the trade-off figure.
+    #[arg(long, value_name = "PATH")]
+    trade_off: Option<PathBuf>,
     /// Evaluations per second of the same tuning in Rust and in Python (scipy + slycot).
     #[arg(long, conflicts_with_all = ["write", "check_paper", "write_set"])]
     bench: bool,
@@ -93,6 +113,10 @@ struct Cli {
 /// Default budget of the claims design: evaluations per run, restarts.
 const CLAIMS_EVALUATIONS: usize = 600;
 const CLAIMS_RESTARTS: usize = 2;
+/// Default budget of the robust design: evaluations per Nelder-Mead run, restarts, rounds.
+const ROBUST_EVALUATIONS: usize = 400;
+const ROBUST_RESTARTS: usize = 1;
+const ROBUST_ROUNDS: usize = heli_design::robust::ROUNDS;
 
 /// Step-response grid of the report: the nominal case, 10 s, sampled every millisecond.
 const STEP_END: f64 = 10.0;
@@ -103,11 +127,16 @@ fn main() -> ExitCode {
     // Options that belong to the other objective are usage errors, like clap's own.
     let misplaced = match cli.objective {
         Objective::Robustness => (cli.write_set.is_some() || cli.evaluations.is_some())
-            .then_some("--write-set and --evaluations belong to --objective claims"),
+            .then_some("--write-set and --evaluations belong to --objective claims or robust"),
         Objective::Claims => (cli.write.is_some() || cli.check_paper).then_some(
             "--write and --check-paper belong to the robustness objective (the claims set never replaces the XML defaults; use --write-set)",
         ),
+        Objective::Robust => (cli.write.is_some() || cli.check_paper)
+            .then_some("--write and --check-paper belong to the robustness objective; use --write-set"),
     };
+    let robust_only = cli.rounds.is_some() || cli.workers.is_some() || cli.trade_off.is_some();
+    let misplaced = misplaced.or((robust_only && cli.objective != Objective::Robust)
+        .then_some("--rounds, --workers and --trade-off belong to --objective robust"));
     if let Some(msg) = misplaced {
         Cli::command()
             .error(clap::error::ErrorKind::ArgumentConflict, msg)
@@ -134,6 +163,16 @@ fn run(cli: &Cli) -> Result<()> {
             max_evaluations: cli.evaluations.unwrap_or(CLAIMS_EVALUATIONS),
             restarts: cli.restarts.unwrap_or(CLAIMS_RESTARTS),
             write_set: cli.write_set.clone(),
+        });
+    }
+    if cli.objective == Objective::Robust {
+        return robust::run(&robust::RobustOptions {
+            max_evaluations: cli.evaluations.unwrap_or(ROBUST_EVALUATIONS),
+            restarts: cli.restarts.unwrap_or(ROBUST_RESTARTS),
+            rounds: cli.rounds.unwrap_or(ROBUST_ROUNDS),
+            workers: cli.workers,
+            write_set: cli.write_set.clone(),
+            trade_off: cli.trade_off.clone(),
         });
     }
     if cli.check_paper {
