@@ -11,10 +11,20 @@ use serde::Deserialize;
 const CASES_TOML: &str = include_str!("../experiments/cases.toml");
 
 /// The parameter sets `cases.toml` may name, by file name (relative to `experiments/`).
-const PARAMETER_SETS: [(&str, &str); 1] = [(
-    "claims_set.json",
-    include_str!("../experiments/claims_set.json"),
-)];
+const PARAMETER_SETS: [(&str, &str); 3] = [
+    (
+        "claims_set.json",
+        include_str!("../experiments/claims_set.json"),
+    ),
+    (
+        "robust_set.json",
+        include_str!("../experiments/robust_set.json"),
+    ),
+    (
+        "paper_set.json",
+        include_str!("../experiments/paper_set.json"),
+    ),
+];
 
 /// A start value of an FMU variable: a Real, a Boolean, or an Enumeration item by name.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -246,7 +256,10 @@ mod tests {
     fn the_experiments_file_parses() {
         let e = Experiments::parse().unwrap();
         assert_eq!((e.t_stop, e.step), (10.0, 1e-3));
-        assert_eq!(e.controller_names(), ["pi_sfb_pio", "lqr", "claims"]);
+        assert_eq!(
+            e.controller_names(),
+            ["pi_sfb_pio", "lqr", "robust", "claims"]
+        );
         let keys: Vec<&str> = e.cases.iter().map(|c| c.key.as_str()).collect();
         assert_eq!(
             keys,

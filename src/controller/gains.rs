@@ -110,6 +110,15 @@ impl PiSfbGains {
             .collect()
     }
 
+    /// The gains of a parameter set: start values by variable name (every gain named).
+    pub fn from_named(values: &std::collections::BTreeMap<String, f64>) -> Option<PiSfbGains> {
+        let mut r = default_reals();
+        for index in pi_sfb_storage() {
+            r[index] = *values.get(variable_name(index))?;
+        }
+        Some(PiSfbGains::from_values(&r))
+    }
+
     /// The FMU's default gains (the start values of its model description).
     pub fn default_values() -> PiSfbGains {
         PiSfbGains::from_values(&default_reals())

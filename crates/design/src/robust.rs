@@ -524,6 +524,29 @@ impl WorstCase {
         w
     }
 
+    /// The worst case of the runs of scenario `k` only (the k-th run of each plant).
+    pub fn of_run(plants: &[PlantOutcomes], k: usize) -> WorstCase {
+        let mut w = WorstCase::default();
+        for p in plants {
+            w.add(&PlantOutcomes {
+                parameters: p.parameters,
+                outcomes: p.outcomes.get(k).cloned().into_iter().collect(),
+            });
+        }
+        w
+    }
+
+    /// One line: worst overshoot and settling time per axis.
+    pub fn step_summary(&self) -> String {
+        format!(
+            "overshoot pitch {:.3} % yaw {:.3} %, settling pitch {:.3} s yaw {:.3} s",
+            self.overshoot_percent[0].value,
+            self.overshoot_percent[1].value,
+            self.settling_time[0].value,
+            self.settling_time[1].value
+        )
+    }
+
     /// The worst case of the union of the two sets (shards of one evaluation).
     pub fn merge(&mut self, other: &WorstCase) {
         self.plants += other.plants;

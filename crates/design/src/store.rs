@@ -23,16 +23,41 @@ use crate::robust;
 
 /// Writes `gains` as start values into the model description at `path`.
 pub fn write_gains(path: &Path, gains: &PiSfbGains) -> Result<(), String> {
-    let xml =
-        std::fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
     let values: Vec<(String, f64)> = gains
         .start_values()
         .into_iter()
         .map(|(name, v)| (name.to_string(), v))
         .collect();
-    let edited = model_description::set_start_values(&xml, &values)
+    write_start_values(path, &values)
+}
+
+/// Writes `values` (Real start values by variable name) into the model description at `path`.
+pub fn write_start_values(path: &Path, values: &[(String, f64)]) -> Result<(), String> {
+    let xml =
+        std::fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
+    let edited = model_description::set_start_values(&xml, values)
         .map_err(|e| format!("editing {}: {e}", path.display()))?;
     std::fs::write(path, edited).map_err(|e| format!("writing {}: {e}", path.display()))
+}
+
+/// The controller start values of a parameter-set file (its `controller_start`), by name.
+pub fn read_parameter_set(path: &Path) -> Result<Vec<(String, f64)>, String> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
+    let set: Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let start = set
+        .get("controller_start")
+        .and_then(Value::as_object)
+        .ok_or_else(|| format!("{}: no controller_start object", path.display()))?;
+    start
+        .iter()
+        .map(|(name, v)| {
+            v.as_f64()
+                .filter(|x| x.is_finite())
+                .map(|x| (name.clone(), x))
+                .ok_or_else(|| format!("{}: {name} is not a finite number", path.display()))
+        })
+        .collect()
 }
 
 /// A JSON number for a finite f64 (null otherwise).

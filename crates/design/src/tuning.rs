@@ -242,11 +242,18 @@ pub fn tune(
     })
 }
 
-/// The controller FMU's default gains: the stable reference set of an independent run of the
-/// same method (J = 1.12244), whose one definition is the model description.
+/// The paper-method set: the stable reference set of an independent run of the same method
+/// (J = 1.12244), the controller FMU's default gains before the robust design; its one
+/// definition is `experiments/paper_set.json` (the `paper` controller of the cases).
 pub fn reference_gains() -> PiSfbGains {
-    PiSfbGains::default_values()
+    heli_models::cases::parameter_set(PAPER_SET)
+        .ok()
+        .and_then(|set| PiSfbGains::from_named(&set))
+        .unwrap_or_else(|| panic!("experiments/{PAPER_SET} names every gain"))
 }
+
+/// The file of the paper-method set in `experiments/`.
+pub const PAPER_SET: &str = "paper_set.json";
 
 /// Largest real part of the poles of the loop on another plant (e.g. the +-20 % plants) with
 /// the same gains.

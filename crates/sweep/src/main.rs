@@ -388,7 +388,7 @@ fn robust_check_command(cfg: &CheckConfig, out: Option<&Path>) -> Result<()> {
     let report = format!(
         "## Robust check: controller {} ({}), {} plants (+-{} %, seed {}), {} runs of {} s through the FMUs in {wall:.1} s on {} workers\n\n\
          plants outside a bound: overshoot {over}, settling {settle}, rejection {reject}; any bound {all}\n\n\
-         worst case of each bound (parameters as factors on nominal):\n\n```text\n{}```\n",
+         worst case of each bound (parameters as factors on nominal):\n\n```text\n{}```\n\n{}\n",
         cfg.controller.name,
         cfg.controller.title,
         plants.len(),
@@ -398,6 +398,17 @@ fn robust_check_command(cfg: &CheckConfig, out: Option<&Path>) -> Result<()> {
         cases::experiments().t_stop,
         cfg.workers,
         worst.report(),
+        robust::SCENARIOS
+            .iter()
+            .enumerate()
+            .take(2)
+            .map(|(k, sc)| format!(
+                "- {}: {}",
+                sc.name(),
+                WorstCase::of_run(&plants, k).step_summary()
+            ))
+            .collect::<Vec<_>>()
+            .join("\n"),
     );
     println!("{report}");
     if let Some(path) = out {

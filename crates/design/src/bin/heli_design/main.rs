@@ -71,8 +71,8 @@ struct Cli {
     /// no longer improves J by TolFun; claims: default 2).
     #[arg(long)]
     restarts: Option<usize>,
-    /// Robustness: write the tuned gains as start values into PATH (default:
-    /// modelDescription/heli_controller.xml).
+    /// Robustness, robust: write the tuned gains (robust: with b and T_aw) as start values into
+    /// PATH (default: modelDescription/heli_controller.xml): the FMU's default gains.
     #[arg(long, value_name = "PATH", num_args = 0..=1, default_missing_value = CONTROLLER_DESCRIPTION)]
     write: Option<PathBuf>,
     /// Robustness: analyse the paper's printed gains (observer unstable for every Lp completion).
@@ -87,6 +87,9 @@ struct Cli {
     /// experiments/claims_set.json and experiments/robust_set.json).
     #[arg(long, value_name = "PATH")]
     write_set: Option<PathBuf>,
+    /// Robust: no search; the parameter set PATH (a `--write-set` file) is what --write writes.
+    #[arg(long, value_name = "PATH")]
+    from_set: Option<PathBuf>,
     /// Robust: rounds of search and check on the box's vertices and fresh points.
     /// [default: 4]
     #[arg(long, value_name = "N")]
@@ -131,12 +134,16 @@ fn main() -> ExitCode {
         Objective::Claims => (cli.write.is_some() || cli.check_paper).then_some(
             "--write and --check-paper belong to the robustness objective (the claims set never replaces the XML defaults; use --write-set)",
         ),
-        Objective::Robust => (cli.write.is_some() || cli.check_paper)
-            .then_some("--write and --check-paper belong to the robustness objective; use --write-set"),
+        Objective::Robust => cli
+            .check_paper
+            .then_some("--check-paper belongs to the robustness objective"),
     };
-    let robust_only = cli.rounds.is_some() || cli.workers.is_some() || cli.trade_off.is_some();
+    let robust_only = cli.rounds.is_some()
+        || cli.workers.is_some()
+        || cli.trade_off.is_some()
+        || cli.from_set.is_some();
     let misplaced = misplaced.or((robust_only && cli.objective != Objective::Robust)
-        .then_some("--rounds, --workers and --trade-off belong to --objective robust"));
+        .then_some("--rounds, --workers, --trade-off and --from-set belong to --objective robust"));
     if let Some(msg) = misplaced {
         Cli::command()
             .error(clap::error::ErrorKind::ArgumentConflict, msg)
@@ -173,6 +180,8 @@ fn run(cli: &Cli) -> Result<()> {
             workers: cli.workers,
             write_set: cli.write_set.clone(),
             trade_off: cli.trade_off.clone(),
+            write: cli.write.clone(),
+            from_set: cli.from_set.clone(),
         });
     }
     if cli.check_paper {

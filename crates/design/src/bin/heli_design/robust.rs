@@ -12,10 +12,13 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use heli_design::robust::{
     ADDED_PER_ROUND, Assessment, BOUNDS, CHECK_PLANTS, FINAL_CHECK_PLANTS, Horizon, MARGINS,
-    RobustDesign, RobustProblem, SCENARIOS, default_workers, halton_plants, plants_to_add,
-    vertices,
+    RobustDesign, RobustProblem, SCENARIOS, WorstCase, default_workers, halton_plants,
+    plants_to_add, vertices,
 };
-use heli_design::store::{robust_parameter_set, write_parameter_set};
+use heli_design::store::{
+    read_parameter_set, robust_parameter_set, write_parameter_set, write_start_values,
+};
+use heli_models::cases::StartValue;
 use heli_models::params::HeliParams;
 
 use super::print_gains;
@@ -28,12 +31,30 @@ pub struct RobustOptions {
     pub workers: Option<usize>,
     pub write_set: Option<PathBuf>,
     pub trade_off: Option<PathBuf>,
+    /// The controller's model description to write the design's start values into.
+    pub write: Option<PathBuf>,
+    /// Write this parameter set instead of searching.
+    pub from_set: Option<PathBuf>,
 }
 
 /// First Halton index of the checks (the search's points are 0..START_PLANTS).
 const CHECK_OFFSET: u64 = 100_000;
 
 pub fn run(opts: &RobustOptions) -> Result<()> {
+    if let Some(set) = &opts.from_set {
+        let Some(path) = &opts.write else {
+            bail!("--from-set writes a parameter set into the model description: give --write too");
+        };
+        let values = read_parameter_set(set).map_err(|e| anyhow::anyhow!(e))?;
+        write_start_values(path, &values).map_err(|e| anyhow::anyhow!(e))?;
+        println!(
+            "wrote the {} start values of {} into {}",
+            values.len(),
+            set.display(),
+            path.display()
+        );
+        return Ok(());
+    }
     let started = Instant::now();
     let workers = opts.workers.unwrap_or_else(default_workers);
     let nominal = HeliParams::PAPER.uncertain();
@@ -112,6 +133,13 @@ pub fn run(opts: &RobustOptions) -> Result<()> {
         Horizon::full(),
     )?;
     print_worst("final check (full run lengths)", &a);
+    for (k, sc) in SCENARIOS.iter().enumerate().take(2) {
+        println!(
+            "  {}: {}",
+            sc.name(),
+            WorstCase::of_run(&a.plants, k).step_summary()
+        );
+    }
     println!("design after {:.0} s:", started.elapsed().as_secs_f64());
     print_design(&a);
     if let Some(path) = &opts.trade_off {
@@ -120,6 +148,19 @@ pub fn run(opts: &RobustOptions) -> Result<()> {
             "wrote the trade-off of the last round to {}",
             path.display()
         );
+    }
+    if let Some(path) = &opts.write {
+        let values: Vec<(String, f64)> = a
+            .design
+            .start_values(&a.gains)
+            .into_iter()
+            .filter_map(|(name, v)| match v {
+                StartValue::Real(x) => Some((name, x)),
+                _ => None,
+            })
+            .collect();
+        write_start_values(path, &values).map_err(|e| anyhow::anyhow!(e))?;
+        println!("wrote the design's start values into {}", path.display());
     }
     if let Some(path) = &opts.write_set {
         if let Err(e) = write_parameter_set(path, &robust_parameter_set(&a)) {
