@@ -150,76 +150,76 @@
     </ScalarVariable>
     <!-- gains of pi_sfb_pio (defaults: a stable set tuned by the paper's method, J = 1.12244); sign convention u = Kp e + Ki z - K1 xh -->
     <ScalarVariable name="K1[1,1]" valueReference="100" causality="parameter" variability="fixed" initial="exact" description="State-feedback gain from the estimate of pitch to u_p (u = ... - K1 xh)">
-      <Real unit="V/rad" start="0.00262"/>
+      <Real unit="V/rad" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="K1[1,2]" valueReference="101" causality="parameter" variability="fixed" initial="exact" description="State-feedback gain from the estimate of yaw to u_p (u = ... - K1 xh)">
-      <Real unit="V/rad" start="5.20078"/>
+      <Real unit="V/rad" start="-1.7974367345902813"/>
     </ScalarVariable>
     <ScalarVariable name="K1[1,3]" valueReference="102" causality="parameter" variability="fixed" initial="exact" description="State-feedback gain from the estimate of pitch_rate to u_p (u = ... - K1 xh)">
-      <Real unit="V.s/rad" start="10.36229"/>
+      <Real unit="V.s/rad" start="14.064422643210682"/>
     </ScalarVariable>
     <ScalarVariable name="K1[1,4]" valueReference="103" causality="parameter" variability="fixed" initial="exact" description="State-feedback gain from the estimate of yaw_rate to u_p (u = ... - K1 xh)">
-      <Real unit="V.s/rad" start="1.49228"/>
+      <Real unit="V.s/rad" start="-0.35846705271255175"/>
     </ScalarVariable>
     <ScalarVariable name="K1[2,1]" valueReference="104" causality="parameter" variability="fixed" initial="exact" description="State-feedback gain from the estimate of pitch to u_y (u = ... - K1 xh)">
-      <Real unit="V/rad" start="-16.0104"/>
+      <Real unit="V/rad" start="-8.466817743223576"/>
     </ScalarVariable>
     <ScalarVariable name="K1[2,2]" valueReference="105" causality="parameter" variability="fixed" initial="exact" description="State-feedback gain from the estimate of yaw to u_y (u = ... - K1 xh)">
-      <Real unit="V/rad" start="0.00647"/>
+      <Real unit="V/rad" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="K1[2,3]" valueReference="106" causality="parameter" variability="fixed" initial="exact" description="State-feedback gain from the estimate of pitch_rate to u_y (u = ... - K1 xh)">
-      <Real unit="V.s/rad" start="-0.83035"/>
+      <Real unit="V.s/rad" start="-1.0844794778107087"/>
     </ScalarVariable>
     <ScalarVariable name="K1[2,4]" valueReference="107" causality="parameter" variability="fixed" initial="exact" description="State-feedback gain from the estimate of yaw_rate to u_y (u = ... - K1 xh)">
-      <Real unit="V.s/rad" start="33.42511"/>
+      <Real unit="V.s/rad" start="14.131887315844947"/>
     </ScalarVariable>
     <ScalarVariable name="kp[1]" valueReference="110" causality="parameter" variability="fixed" initial="exact" description="Proportional gain of the pitch tracking error (Kp = diag(kp))">
-      <Real unit="V/rad" start="89.10174"/>
+      <Real unit="V/rad" start="338.3875769510623"/>
     </ScalarVariable>
     <ScalarVariable name="kp[2]" valueReference="111" causality="parameter" variability="fixed" initial="exact" description="Proportional gain of the yaw tracking error (Kp = diag(kp))">
-      <Real unit="V/rad" start="83.87256"/>
+      <Real unit="V/rad" start="102.32557132825421"/>
     </ScalarVariable>
     <ScalarVariable name="ki[1]" valueReference="112" causality="parameter" variability="fixed" initial="exact" description="Integral gain of the pitch tracking error (Ki = diag(ki))">
-      <Real unit="V/(rad.s)" start="61.56476"/>
+      <Real unit="V/(rad.s)" start="951.6189037604144"/>
     </ScalarVariable>
     <ScalarVariable name="ki[2]" valueReference="113" causality="parameter" variability="fixed" initial="exact" description="Integral gain of the yaw tracking error (Ki = diag(ki))">
-      <Real unit="V/(rad.s)" start="51.21282"/>
+      <Real unit="V/(rad.s)" start="182.64261330962213"/>
     </ScalarVariable>
     <ScalarVariable name="Lp[1,1]" valueReference="120" causality="parameter" variability="fixed" initial="exact" description="Proportional observer gain from the pitch output error to the estimate of pitch">
-      <Real unit="1/s" start="11.89823"/>
+      <Real unit="1/s" start="280.23200128276505"/>
     </ScalarVariable>
     <ScalarVariable name="Lp[1,2]" valueReference="121" causality="parameter" variability="fixed" initial="exact" description="Proportional observer gain from the yaw output error to the estimate of pitch">
-      <Real unit="1/s" start="0.87423"/>
+      <Real unit="1/s" start="0.0009213303538759124"/>
     </ScalarVariable>
     <ScalarVariable name="Lp[2,1]" valueReference="122" causality="parameter" variability="fixed" initial="exact" description="Proportional observer gain from the pitch output error to the estimate of yaw">
-      <Real unit="1/s" start="0.27222"/>
+      <Real unit="1/s" start="0.0009213303538759124"/>
     </ScalarVariable>
     <ScalarVariable name="Lp[2,2]" valueReference="123" causality="parameter" variability="fixed" initial="exact" description="Proportional observer gain from the yaw output error to the estimate of yaw">
-      <Real unit="1/s" start="9.19735"/>
+      <Real unit="1/s" start="290.3796257733071"/>
     </ScalarVariable>
     <ScalarVariable name="Lp[3,1]" valueReference="124" causality="parameter" variability="fixed" initial="exact" description="Proportional observer gain from the pitch output error to the estimate of pitch_rate">
-      <Real unit="1/s2" start="96.3382"/>
+      <Real unit="1/s2" start="4824.558002736095"/>
     </ScalarVariable>
     <ScalarVariable name="Lp[3,2]" valueReference="125" causality="parameter" variability="fixed" initial="exact" description="Proportional observer gain from the yaw output error to the estimate of pitch_rate">
-      <Real unit="1/s2" start="6.91934"/>
+      <Real unit="1/s2" start="0.25147664554875954"/>
     </ScalarVariable>
     <ScalarVariable name="Lp[4,1]" valueReference="126" causality="parameter" variability="fixed" initial="exact" description="Proportional observer gain from the pitch output error to the estimate of yaw_rate">
-      <Real unit="1/s2" start="8.29535"/>
+      <Real unit="1/s2" start="0.2579148061696866"/>
     </ScalarVariable>
     <ScalarVariable name="Lp[4,2]" valueReference="127" causality="parameter" variability="fixed" initial="exact" description="Proportional observer gain from the yaw output error to the estimate of yaw_rate">
-      <Real unit="1/s2" start="108.08992"/>
+      <Real unit="1/s2" start="7629.802152668358"/>
     </ScalarVariable>
     <ScalarVariable name="Li[1,1]" valueReference="130" causality="parameter" variability="fixed" initial="exact" description="Integral observer gain from the pitch output error to the pitch disturbance estimate">
-      <Real unit="V/(rad.s)" start="75.41991"/>
+      <Real unit="V/(rad.s)" start="19732.29856325057"/>
     </ScalarVariable>
     <ScalarVariable name="Li[1,2]" valueReference="131" causality="parameter" variability="fixed" initial="exact" description="Integral observer gain from the yaw output error to the pitch disturbance estimate">
-      <Real unit="V/(rad.s)" start="15.20329"/>
+      <Real unit="V/(rad.s)" start="-2826.4116149837782"/>
     </ScalarVariable>
     <ScalarVariable name="Li[2,1]" valueReference="132" causality="parameter" variability="fixed" initial="exact" description="Integral observer gain from the pitch output error to the yaw disturbance estimate">
-      <Real unit="V/(rad.s)" start="-14.1961"/>
+      <Real unit="V/(rad.s)" start="-5995.319986634341"/>
     </ScalarVariable>
     <ScalarVariable name="Li[2,2]" valueReference="133" causality="parameter" variability="fixed" initial="exact" description="Integral observer gain from the yaw output error to the yaw disturbance estimate">
-      <Real unit="V/(rad.s)" start="167.93117"/>
+      <Real unit="V/(rad.s)" start="84854.66873767324"/>
     </ScalarVariable>
     <!-- gain of lqr (default: the paper's printed LQR gain); sign convention u = -K_lqr (x - [r; 0]) -->
     <ScalarVariable name="K_lqr[1,1]" valueReference="140" causality="parameter" variability="fixed" initial="exact" description="LQR gain from pitch (minus its reference) to u_p">
@@ -282,10 +282,10 @@
     </ScalarVariable>
     <!-- reference path of pi_sfb_pio: setpoint weights of the proportional term (they leave the feedback loop and T_wu unchanged) -->
     <ScalarVariable name="b[1]" valueReference="150" causality="parameter" variability="fixed" initial="exact" description="Setpoint weight of the pitch reference in the proportional term: u = Kp (b .* r - y) + Ki z - K1 xh (1: the plain PI of the paper, 0: the reference acts through the integrator only)">
-      <Real unit="1" start="1.0"/>
+      <Real unit="1" start="0.06754643326604229"/>
     </ScalarVariable>
     <ScalarVariable name="b[2]" valueReference="151" causality="parameter" variability="fixed" initial="exact" description="Setpoint weight of the yaw reference in the proportional term: u = Kp (b .* r - y) + Ki z - K1 xh">
-      <Real unit="1" start="1.0"/>
+      <Real unit="1" start="0.08425529383720609"/>
     </ScalarVariable>
     <!-- output limit and anti-windup -->
     <ScalarVariable name="saturation" valueReference="32" causality="parameter" variability="fixed" initial="exact" description="Limit the motor voltages to +-V_p_max, +-V_y_max (u_p, u_y become the limited voltages minus the feed-forward), drive the observer with the limited u and apply back-calculation anti-windup to z">
@@ -298,7 +298,7 @@
       <Real unit="V" start="15.0" min="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="T_aw" valueReference="35" causality="parameter" variability="fixed" initial="exact" description="Tracking time constant of the back-calculation anti-windup: z_i' = e_i + (u_lim,i - u_i) / (ki_i T_aw) on a limited axis (0: no anti-windup, the integrator runs freely)">
-      <Real unit="s" start="0.05" min="0.0"/>
+      <Real unit="s" start="0.26193397281575576" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>
 

@@ -11,14 +11,10 @@ use serde::Deserialize;
 const CASES_TOML: &str = include_str!("../experiments/cases.toml");
 
 /// The parameter sets `cases.toml` may name, by file name (relative to `experiments/`).
-const PARAMETER_SETS: [(&str, &str); 3] = [
+const PARAMETER_SETS: [(&str, &str); 2] = [
     (
         "claims_set.json",
         include_str!("../experiments/claims_set.json"),
-    ),
-    (
-        "robust_set.json",
-        include_str!("../experiments/robust_set.json"),
     ),
     (
         "paper_set.json",
@@ -258,7 +254,7 @@ mod tests {
         assert_eq!((e.t_stop, e.step), (10.0, 1e-3));
         assert_eq!(
             e.controller_names(),
-            ["pi_sfb_pio", "lqr", "robust", "claims"]
+            ["pi_sfb_pio", "paper", "lqr", "claims"]
         );
         let keys: Vec<&str> = e.cases.iter().map(|c| c.key.as_str()).collect();
         assert_eq!(

@@ -189,12 +189,13 @@ fn lqr_output_is_the_closed_form_full_state_feedback() {
 }
 
 /// After fmi2SetReal of inputs, fmi2GetReal of V reflects them: before any step (states 0) V is
-/// kp (r - y) + u_ff(y_pitch); after steps, changing only the inputs changes V by
-/// kp (de) + d u_ff, whatever the (unchanged) controller states are.
+/// kp (b r - y) + u_ff(y_pitch) (b the setpoint weights); after steps, changing only the inputs
+/// changes V by kp d(b r - y) + d u_ff, whatever the (unchanged) controller states are.
 #[test]
 fn outputs_follow_inputs_set_at_a_communication_point() {
     let import = import(FMU);
     let kp = [start(&import, "kp[1]"), start(&import, "kp[2]")];
+    let b = [start(&import, "b[1]"), start(&import, "b[2]")];
     let mut fmu = instantiate(&import, "ctrl_feedthrough");
     fmu.enter_init(0.0, None).unwrap();
     fmu.exit_init().unwrap();
@@ -204,7 +205,7 @@ fn outputs_follow_inputs_set_at_a_communication_point() {
     let v0 = get(&mut fmu, &import, ["V_p", "V_y"]);
     let ff0 = gravity_feedforward(w0[2]);
     for i in 0..2 {
-        let expected = kp[i] * (w0[i] - w0[i + 2]) + ff0[i];
+        let expected = kp[i] * (b[i] * w0[i] - w0[i + 2]) + ff0[i];
         assert!((v0[i] - expected).abs() < 1e-12 * expected.abs().max(1.0));
     }
     let mut t = 0.0;
@@ -218,7 +219,8 @@ fn outputs_follow_inputs_set_at_a_communication_point() {
     let after = get(&mut fmu, &import, ["V_p", "V_y"]);
     let ff1 = gravity_feedforward(w1[2]);
     for i in 0..2 {
-        let change = kp[i] * ((w1[i] - w1[i + 2]) - (w0[i] - w0[i + 2])) + ff1[i] - ff0[i];
+        let change =
+            kp[i] * ((b[i] * w1[i] - w1[i + 2]) - (b[i] * w0[i] - w0[i + 2])) + ff1[i] - ff0[i];
         assert!(
             ((after[i] - before[i]) - change).abs() < 1e-9 * change.abs().max(1.0),
             "axis {i}: {} vs {change}",

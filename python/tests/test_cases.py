@@ -22,7 +22,7 @@ from heli_cosim.cosim import load_fmu
 
 def test_the_experiments_file_parses() -> None:
     assert (EXPERIMENTS.t_stop, EXPERIMENTS.step) == (10.0, 1e-3)
-    assert EXPERIMENTS.controller_names == ("pi_sfb_pio", "lqr", "claims")
+    assert EXPERIMENTS.controller_names == ("pi_sfb_pio", "paper", "lqr", "claims")
     assert EXPERIMENTS.plant_names == ("nonlinear", "linear")
     assert EXPERIMENTS.case_keys == (
         "nominal", "disturbance", "uncertainty_plus20", "uncertainty_minus20", "hardware_step_saturated"
@@ -36,7 +36,11 @@ def test_the_experiments_file_parses() -> None:
     assert EXPERIMENTS.controller("lqr").start_values() == {"mode": "lqr"}
     claims = EXPERIMENTS.controller("claims").start_values()
     assert claims["mode"] == "pi_sfb_pio" and claims["T_aw"] == 0.05
-    with pytest.raises(KeyError, match="known: pi_sfb_pio, lqr, claims"):
+    # The FMU's defaults are the robust design; the paper-method set is a named set (plain PI).
+    assert EXPERIMENTS.controller("pi_sfb_pio").start_values() == {"mode": "pi_sfb_pio"}
+    paper = EXPERIMENTS.controller("paper").start_values()
+    assert paper["mode"] == "pi_sfb_pio" and paper["b[1]"] == paper["b[2]"] == 1.0
+    with pytest.raises(KeyError, match="known: pi_sfb_pio, paper, lqr, claims"):
         EXPERIMENTS.controller("proposed")
 
 

@@ -51,7 +51,7 @@ def test_sweep_help_prints_the_help_and_does_nothing_else(project_root: Path, tm
         (["--samples", "0"], "--samples must be at least 1"),
         (["--spread", "-0.5"], "--spread must be in [0, 1), not -0.5"),
         (["--spread", "1"], "--spread must be in [0, 1), not 1"),
-        (["--controllers", "pid"], 'unknown controller "pid" (known: pi_sfb_pio, lqr, claims)'),
+        (["--controllers", "pid"], 'unknown controller "pid" (known: pi_sfb_pio, paper, lqr, claims)'),
         (["--case", "uncertainty_plus20"], "case uncertainty_plus20 scales the plant's parameters"),
         (["--case", "hardware_step_saturated", "--plant", "linear"], "does not run on the linear plant"),
     ],

@@ -60,18 +60,23 @@ class Gains:
     Li: Array
 
 
-def default_gains(controller_fmu: Path) -> Gains:
-    """The PI-SFB + PIO gains that ship as start values of the controller FMU (its configuration,
-    read from its model description)."""
-    unit = load_fmu(controller_fmu)
+#: The controller of the runs: the paper's method (its gains, plain PI: b = 1).
+PAPER_METHOD = "paper"
+
+
+def paper_gains() -> Gains:
+    """The PI-SFB + PIO gains of the paper-method set (experiments/paper_set.json), the set the
+    runs of ``PAPER_METHOD`` apply."""
+    start = EXPERIMENTS.controller(PAPER_METHOD).start_values()
+    assert start["b[1]"] == start["b[2]"] == 1.0  # the oracle's u = Kp e
 
     def mat(name: str, rows: int, cols: int) -> Array:
         return np.array(
-            [[float(unit.default(f"{name}[{i},{j}]")) for j in range(1, cols + 1)] for i in range(1, rows + 1)]
+            [[float(start[f"{name}[{i},{j}]"]) for j in range(1, cols + 1)] for i in range(1, rows + 1)]
         )
 
     def vec(name: str, n: int) -> Array:
-        return np.array([float(unit.default(f"{name}[{i}]")) for i in range(1, n + 1)])
+        return np.array([float(start[f"{name}[{i}]"]) for i in range(1, n + 1)])
 
     return Gains(K1=mat("K1", 2, 4), kp=vec("kp", 2), ki=vec("ki", 2), Lp=mat("Lp", 4, 2), Li=mat("Li", 2, 2))
 
@@ -151,7 +156,7 @@ CASES = [
 LOOPS = [
     Loop(key, plant, controller, scale, disturbed)
     for plant in ("nonlinear", "linear")
-    for controller in ("pi_sfb_pio", "lqr")
+    for controller in (PAPER_METHOD, "lqr")
     for key, scale, disturbed in CASES
 ]
 
@@ -175,7 +180,7 @@ def test_cosimulation_is_first_order_and_extrapolates_to_the_oracle(
     fine = cosim(plant_fmu, controller_fmu, loop, H / 2, t_stop)
     t = coarse.time
     np.testing.assert_allclose(fine.time[::2], t, rtol=0, atol=1e-12)
-    ref = reference(loop, default_gains(controller_fmu), t)
+    ref = reference(loop, paper_gains(), t)
     y_h = angles(coarse)
     y_h2 = angles(fine)[::2]
     windows = {"whole run": np.ones(len(t), dtype=bool)}
@@ -203,8 +208,8 @@ def test_any_step_size_converges_like_h(plant_fmu: Path, controller_fmu: Path) -
     run2 = cosim(plant_fmu, controller_fmu, loop, h2, t_stop)
     assert run2.time[-1] == t_stop
     assert run2.time[-1] - run2.time[-2] == pytest.approx(2e-4, abs=1e-12)
-    ref1 = reference(loop, default_gains(controller_fmu), run1.time)
-    ref2 = reference(loop, default_gains(controller_fmu), run2.time)
+    ref1 = reference(loop, paper_gains(), run1.time)
+    ref2 = reference(loop, paper_gains(), run2.time)
     dev1 = float(np.max(np.abs(angles(run1) - ref1)))
     dev2 = float(np.max(np.abs(angles(run2) - ref2)))
     print(f"dev(1 ms) = {dev1:.3e}, dev(0.7 ms) = {dev2:.3e}, ratio = {dev2 / dev1:.4f}")
@@ -226,7 +231,7 @@ def test_jacobi_master_is_first_order_too(plant_fmu: Path, controller_fmu: Path)
         exp = cases.experiment(load_fmu(plant_fmu), case, loop.plant_kind, loop.controller_kind, h, 4.0)
         runs.append(simulate(plant_fmu, controller_fmu, exp, scheme="jacobi"))
     t = runs[0].time
-    ref = reference(loop, default_gains(controller_fmu), t)
+    ref = reference(loop, paper_gains(), t)
     window = np.ones((len(t), 2), dtype=bool)
     dev_h, dev_h2, extrapolated = order_check(t, angles(runs[0]), angles(runs[1])[::2], ref, window)
     print(f"jacobi: dev(h) = {dev_h:.3e}, dev(h/2) = {dev_h2:.3e}, ratio = {dev_h / dev_h2:.4f}, extrapolated = {extrapolated:.3e}")

@@ -112,9 +112,17 @@ def test_limited_loop_matches_the_monolithic_model(plant_fmu: Path, controller_f
 def test_new_parameters_and_their_defaults(controller_fmu: Path) -> None:
     md = read_model_description(str(controller_fmu), validate=True)
     by_name = {v.name: v for v in md.modelVariables}
-    expected = {"b[1]": "1.0", "b[2]": "1.0", "saturation": "false", "V_p_max": "24.0",
-                "V_y_max": "15.0", "T_aw": "0.05"}
+    expected = {"saturation": "false", "V_p_max": "24.0", "V_y_max": "15.0"}
     for name, start in expected.items():
         var = by_name[name]
         assert var.causality == "parameter" and var.variability == "fixed"
         assert str(var.start).lower() == start
+    # b and T_aw default to the robust design's (0 < b < 1, T_aw > 0); the paper-method set
+    # restores the plain PI of the paper (b = 1) with T_aw = 0.05 s.
+    for name in ("b[1]", "b[2]", "T_aw"):
+        var = by_name[name]
+        assert var.causality == "parameter" and var.variability == "fixed"
+    assert all(0.0 < float(str(by_name[n].start)) < 1.0 for n in ("b[1]", "b[2]"))
+    assert float(str(by_name["T_aw"].start)) > 0.0
+    paper = EXPERIMENTS.controller("paper").start_values()
+    assert (paper["b[1]"], paper["b[2]"], paper["T_aw"]) == (1.0, 1.0, 0.05)

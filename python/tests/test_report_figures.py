@@ -46,7 +46,7 @@ def _runs(
     case: Case,
     plant: str = "nonlinear",
     t_stop: float = 4.0,
-    bumps: Sequence[float] = (0.02, 0.3, 0.008),
+    bumps: Sequence[float] = (0.02, 0.3, 0.008, 0.012),
     spike: float = 100.0,
 ) -> list[Run]:
     """One run per controller of cases.toml (bump i for controller i)."""
@@ -129,7 +129,9 @@ def test_error_panels_cover_the_disturbance_window(close_figures: list[report.Gr
         title = ax.get_title()
         for run in runs:
             assert run.controller_kind in title
-        assert "beyond" in title and "lqr" in title.split("beyond")[1]
+        # the run with the 0.3 rad bump (the second controller) is off the panel
+        off_panel = EXPERIMENTS.controller_names[1]
+        assert "beyond" in title and off_panel in title.split("beyond")[1]
     # The onset is a labelled line in every time panel, at the case's onset.
     for name, ax in g.panels.items():
         onset_lines = _lines(ax, "onset")

@@ -24,9 +24,10 @@ import pytest
 
 from heli_cosim import cases, design_oracle, metrics, robust_plots
 from heli_cosim.cases import EXPERIMENTS
+from heli_cosim.cosim import load_fmu
 
-#: The controller of experiments/cases.toml that holds the robust design.
-ROBUST = "robust"
+#: The controller of experiments/cases.toml that holds the robust design: the FMU's defaults.
+ROBUST = "pi_sfb_pio"
 #: The bounds of the design.
 OVERSHOOT_BOUND = 1.0
 SETTLING_BOUND = 1.5
@@ -54,13 +55,22 @@ def _run(plant_fmu: Path, controller_fmu: Path, case: cases.Case) -> cases.Run:
     return cases.run_case(plant_fmu, controller_fmu, case, "nonlinear", ROBUST)
 
 
-def gain_vector() -> np.ndarray:
-    start = EXPERIMENTS.controller(ROBUST).start_values()
-    return np.array([float(start[n]) for n in GAIN_NAMES])
+def gain_vector(controller_fmu: Path) -> np.ndarray:
+    """The gains the FMU ships as its defaults (its model description's start values)."""
+    unit = load_fmu(controller_fmu)
+    return np.array([float(unit.default(n)) for n in GAIN_NAMES])
 
 
-def test_gamma_and_poles_from_an_independent_assembly() -> None:
-    v = gain_vector()
+def test_the_defaults_are_the_robust_design(controller_fmu: Path) -> None:
+    """The FMU's defaults: mode pi_sfb_pio, the reference weights and anti-windup of the design."""
+    unit = load_fmu(controller_fmu)
+    assert EXPERIMENTS.controller(ROBUST).start_values() == {"mode": "pi_sfb_pio"}
+    assert 0.0 < float(unit.default("b[1]")) < 1.0 and 0.0 < float(unit.default("b[2]")) < 1.0
+    assert float(unit.default("T_aw")) > 0.0
+
+
+def test_gamma_and_poles_from_an_independent_assembly(controller_fmu: Path) -> None:
+    v = gain_vector(controller_fmu)
     for factor in (1.0, 0.8, 1.2):
         cl = design_oracle.pi_sfb_pio_loop(v, design_oracle.heli_matrices(factor))
         assert np.linalg.eigvals(cl.a).real.max() < 0.0, factor

@@ -141,7 +141,7 @@ def test_settling_plot_draws_unsettled_runs_apart(tmp_path: Path) -> None:
 
 
 def test_plots_of_a_real_tiny_sweep(project_root: Path, plant_fmu: Path, tmp_path: Path) -> None:
-    """4 samples x 2 controllers, 1 s each: the binary's CSV is read and plotted."""
+    """4 samples x the default controllers, 1 s each: the binary's CSV is read and plotted."""
     binary = sweep_binary(project_root)
     out = tmp_path / "sweep"
     subprocess.run(
@@ -150,7 +150,7 @@ def test_plots_of_a_real_tiny_sweep(project_root: Path, plant_fmu: Path, tmp_pat
         check=True, capture_output=True,
     )  # fmt: skip
     groups = sweep_plots.read_samples(out / "samples.csv")
-    assert sorted(groups) == ["lqr", "pi_sfb_pio"]
+    assert sorted(groups) == ["claims", "lqr", "paper", "pi_sfb_pio"]
     assert all(len(g) == 4 for g in groups.values())
     assert (out / "summary.md").is_file()
     written = sweep_plots.make_plots(out / "samples.csv", out)

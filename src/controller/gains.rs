@@ -184,6 +184,16 @@ mod tests {
         assert_eq!(PiSfbGains::from_values(&r), g);
     }
 
+    /// The start attribute of variable `name` in the text of the model description.
+    fn start_in_text(name: &str) -> f64 {
+        let xml = include_str!("../../modelDescription/heli_controller.xml");
+        let at = xml.find(&format!("name=\"{name}\"")).unwrap();
+        let rest = &xml[at..];
+        let start = rest.find("start=\"").unwrap() + 7;
+        let end = start + rest[start..].find('"').unwrap();
+        rest[start..end].parse().unwrap()
+    }
+
     /// The defaults as printed in the model description (checked against the text, so that
     /// the layout cannot transpose a matrix silently).
     #[test]
@@ -193,8 +203,10 @@ mod tests {
         assert_eq!(k[(1, 0)], -0.05);
         assert_eq!(k[(1, 3)], 5.0);
         let g = PiSfbGains::default_values();
-        assert_eq!(g.k1[(0, 1)], 5.20078);
-        assert_eq!(g.lp[(2, 0)], 96.3382);
-        assert_eq!(g.li[(1, 0)], -14.1961);
+        assert_eq!(g.k1[(0, 1)], start_in_text("K1[1,2]"));
+        assert_eq!(g.k1[(1, 0)], start_in_text("K1[2,1]"));
+        assert_eq!(g.lp[(2, 0)], start_in_text("Lp[3,1]"));
+        assert_eq!(g.lp[(0, 1)], start_in_text("Lp[1,2]"));
+        assert_eq!(g.li[(1, 0)], start_in_text("Li[2,1]"));
     }
 }

@@ -53,7 +53,7 @@ enum Command {
         spread: f64,
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        #[arg(long, default_value = "pi_sfb_pio,lqr", value_delimiter = ',', help = controllers_help())]
+        #[arg(long, default_value = "pi_sfb_pio,paper,claims,lqr", value_delimiter = ',', help = controllers_help())]
         controllers: Vec<String>,
         /// A case of experiments/cases.toml without a parameter scale: nominal (alias step),
         /// disturbance (d = 1 V on both motors for t >= 3 s), hardware_step_saturated.
@@ -77,7 +77,7 @@ enum Command {
     },
     /// One closed-loop run written to CSV, one row per communication point.
     Trajectory {
-        /// A controller of experiments/cases.toml: pi_sfb_pio, lqr, claims.
+        /// A controller of experiments/cases.toml: pi_sfb_pio, paper, lqr, claims.
         #[arg(long, default_value = "pi_sfb_pio")]
         controller: String,
         /// A case of experiments/cases.toml (nominal, disturbance, uncertainty_plus20, ...).
@@ -358,16 +358,22 @@ fn metrics_json(m: &RunMetrics) -> Value {
     json!({"pitch": axis(&m.pitch), "yaw": axis(&m.yaw), "peak_v": [number(m.peak_v[0]), number(m.peak_v[1])]})
 }
 
-fn robust_check_command(cfg: &CheckConfig, out: Option<&Path>) -> Result<()> {
-    let stop = AtomicBool::new(false);
-    let bar = ProgressBar::new(cfg.samples);
+/// The progress bar of a long command: `len` items named `items`.
+fn progress_bar(len: u64, items: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
     bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} plants ({per_sec}, eta {eta})",
-        )
+        ProgressStyle::with_template(&format!(
+            "{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} {items} ({{per_sec}}, eta {{eta}})"
+        ))
         .expect("a valid template")
         .progress_chars("=> "),
     );
+    bar
+}
+
+fn robust_check_command(cfg: &CheckConfig, out: Option<&Path>) -> Result<()> {
+    let stop = AtomicBool::new(false);
+    let bar = progress_bar(cfg.samples, "plants");
     let t0 = Instant::now();
     let results = robust_check::run(cfg, &stop, |_| bar.inc(1))?;
     let wall = t0.elapsed().as_secs_f64();
@@ -428,14 +434,7 @@ fn sweep_command(cfg: &SweepConfig, out: &Path) -> Result<()> {
         })
         .context("installing the Ctrl-C handler")?;
     }
-    let bar = ProgressBar::new(cfg.jobs());
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} runs ({per_sec}, eta {eta})",
-        )
-        .expect("a valid template")
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar(cfg.jobs(), "runs");
     let t0 = Instant::now();
     let outcome = sweep::run(cfg, &stop, |_| bar.inc(1))?;
     let wall = t0.elapsed().as_secs_f64();

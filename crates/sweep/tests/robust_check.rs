@@ -13,8 +13,8 @@ use heli_sweep::master::Master;
 use heli_sweep::robust_check::{self, CheckConfig, check_plant};
 use heli_sweep::sampling;
 
-/// The controller of experiments/cases.toml that holds the robust design.
-const ROBUST: &str = "robust";
+/// The controller of experiments/cases.toml that holds the robust design: the FMU's defaults.
+const ROBUST: &str = "pi_sfb_pio";
 /// Plants of the box check (3 runs of 10 s each through the FMUs).
 const PLANTS: u64 = 300;
 const SEED: u64 = 20_261_223;

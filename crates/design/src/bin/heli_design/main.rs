@@ -83,8 +83,8 @@ struct Cli {
     /// [default: 600]
     #[arg(long, value_name = "N")]
     evaluations: Option<usize>,
-    /// Claims, robust: write the parameter set (JSON) to PATH (the committed ones are
-    /// experiments/claims_set.json and experiments/robust_set.json).
+    /// Claims, robust: write the parameter set (JSON) to PATH (the committed claims set is
+    /// experiments/claims_set.json; the robust design is committed as the FMU defaults).
     #[arg(long, value_name = "PATH")]
     write_set: Option<PathBuf>,
     /// Robust: no search; the parameter set PATH (a `--write-set` file) is what --write writes.
