@@ -200,7 +200,9 @@ def make_controller(controller_fmu: Path, unzip_dir: str) -> Iterator[Callable[.
         made.append(c)
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
-        c.set({**gains.values(), **params, **(inputs or {})})
+        # The oracles here are the paper's law, plain PI (b = 1; the FMU's defaults are the robust
+        # design's b < 1).
+        c.set({"b[1]": 1.0, "b[2]": 1.0, **gains.values(), **params, **(inputs or {})})
         fmu.setInteger([vr["mode"]], [unit.item_value("mode", mode)])
         fmu.setBoolean([vr["gravity_ff"]], [gravity_ff])
         fmu.exitInitializationMode()
