@@ -19,19 +19,45 @@ use heli_models::controller::PiSfbGains;
 use serde_json::{Map, Value, json};
 
 use crate::claims::{Assessment, ClaimsProblem, check_claims};
+use crate::robust;
 
 /// Writes `gains` as start values into the model description at `path`.
 pub fn write_gains(path: &Path, gains: &PiSfbGains) -> Result<(), String> {
-    let xml =
-        std::fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
     let values: Vec<(String, f64)> = gains
         .start_values()
         .into_iter()
         .map(|(name, v)| (name.to_string(), v))
         .collect();
-    let edited = model_description::set_start_values(&xml, &values)
+    write_start_values(path, &values)
+}
+
+/// Writes `values` (Real start values by variable name) into the model description at `path`.
+pub fn write_start_values(path: &Path, values: &[(String, f64)]) -> Result<(), String> {
+    let xml =
+        std::fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
+    let edited = model_description::set_start_values(&xml, values)
         .map_err(|e| format!("editing {}: {e}", path.display()))?;
     std::fs::write(path, edited).map_err(|e| format!("writing {}: {e}", path.display()))
+}
+
+/// The controller start values of a parameter-set file (its `controller_start`), by name.
+pub fn read_parameter_set(path: &Path) -> Result<Vec<(String, f64)>, String> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
+    let set: Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let start = set
+        .get("controller_start")
+        .and_then(Value::as_object)
+        .ok_or_else(|| format!("{}: no controller_start object", path.display()))?;
+    start
+        .iter()
+        .map(|(name, v)| {
+            v.as_f64()
+                .filter(|x| x.is_finite())
+                .map(|x| (name.clone(), x))
+                .ok_or_else(|| format!("{}: {name} is not a finite number", path.display()))
+        })
+        .collect()
 }
 
 /// A JSON number for a finite f64 (null otherwise).
@@ -65,6 +91,46 @@ pub fn claims_parameter_set(problem: &ClaimsProblem, a: &Assessment) -> String {
             "b": [number(d.b[0]), number(d.b[1])],
         },
         "achieved": achieved,
+    });
+    let mut text = serde_json::to_string_pretty(&set).unwrap_or_default();
+    text.push('\n');
+    text
+}
+
+/// The robust design's parameter set, as JSON text: its start values, design variables and
+/// worst case on the plants it was checked on (for reading only).
+pub fn robust_parameter_set(a: &robust::Assessment) -> String {
+    let mut start = Map::new();
+    for (name, value) in a.design.start_values(&a.gains) {
+        if let heli_models::cases::StartValue::Real(x) = value {
+            start.insert(name, number(x));
+        }
+    }
+    let d = &a.design;
+    let w = &a.worst;
+    let pair = |e: &[robust::Extreme; 2]| json!([number(e[0].value), number(e[1].value)]);
+    let set = json!({
+        "objective": "robust",
+        "note": "written by `cargo xtask design --objective robust --write-set PATH`; controller_start are heli_controller.fmu start values (mode pi_sfb_pio)",
+        "controller_start": start,
+        "design": {
+            "q_position": [number(d.lqi.q_position[0]), number(d.lqi.q_position[1])],
+            "q_rate": [number(d.q_rate[0]), number(d.q_rate[1])],
+            "q_integral": [number(d.lqi.q_integral[0]), number(d.lqi.q_integral[1])],
+            "decay": number(d.lqi.decay),
+            "b": [number(d.lqi.b[0]), number(d.lqi.b[1])],
+            "observer_weight": number(d.observer_weight),
+            "observer_decay": number(d.observer_decay),
+            "T_aw": number(d.t_aw),
+        },
+        "achieved": {
+            "plants": w.plants,
+            "gamma": number(a.gamma),
+            "worst_overshoot_percent": pair(&w.overshoot_percent),
+            "worst_settling_time": pair(&w.settling_time),
+            "worst_late_error": pair(&w.late_error),
+            "runs_not_completed": w.failures,
+        },
     });
     let mut text = serde_json::to_string_pretty(&set).unwrap_or_default();
     text.push('\n');

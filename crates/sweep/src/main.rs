@@ -10,6 +10,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Parser, Subcommand};
+use heli_design::robust::{self, PlantOutcomes, WorstCase};
 use heli_models::cases::{self, Case, Controller, Plant};
 use heli_models::experiment::{Experiment, Flow, Outcome, Record};
 use heli_models::metrics::{AxisMetrics, RunMetrics};
@@ -18,6 +19,7 @@ use heli_sweep::master::Master;
 use heli_sweep::output::{
     SamplesWriter, TRAJECTORY_COLUMNS, TrajectoryWriter, read_samples, write_samples,
 };
+use heli_sweep::robust_check::{self, CheckConfig};
 use heli_sweep::summary::{markdown, summarize};
 use heli_sweep::sweep::{self, SweepConfig, SweepOutcome};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -53,7 +55,7 @@ enum Command {
         spread: f64,
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        #[arg(long, default_value = "pi_sfb_pio,lqr", value_delimiter = ',', help = controllers_help())]
+        #[arg(long, default_value = "pi_sfb_pio,paper,claims,lqr", value_delimiter = ',', help = controllers_help())]
         controllers: Vec<String>,
         /// A case of experiments/cases.toml without a parameter scale: nominal (alias step),
         /// disturbance (d = 1 V on both motors for t >= 3 s), hardware_step_saturated.
@@ -90,7 +92,7 @@ enum Command {
     },
     /// One closed-loop run written to CSV, one row per communication point.
     Trajectory {
-        /// A controller of experiments/cases.toml: pi_sfb_pio, lqr, claims.
+        /// A controller of experiments/cases.toml: pi_sfb_pio, paper, lqr, claims.
         #[arg(long, default_value = "pi_sfb_pio")]
         controller: String,
         /// A case of experiments/cases.toml (nominal, disturbance, uncertainty_plus20, ...).
@@ -110,6 +112,28 @@ enum Command {
         step: Option<f64>,
         #[arg(long)]
         out: PathBuf,
+    },
+    /// The robust design's bounds checked on random plants of the box through the FMUs: the
+    /// paper's step, the hardware step with the limits on and the paper's disturbance on each
+    /// plant; prints the worst case of each bound with its plant.
+    RobustCheck {
+        /// Number of plants drawn (each parameter uniform in nominal x [1 - spread, 1 + spread],
+        /// sample i from stream i of the seed, as the sweep draws them).
+        #[arg(long, default_value_t = 10_000)]
+        samples: u64,
+        #[arg(long, default_value_t = 0.2)]
+        spread: f64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// A controller of experiments/cases.toml.
+        #[arg(long, default_value = "pi_sfb_pio")]
+        controller: String,
+        /// Worker threads (default: every core).
+        #[arg(long)]
+        workers: Option<usize>,
+        /// Also write the report (markdown) to this file.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// The step-response metrics of a trajectory CSV (the columns of `trajectory`), as JSON.
     Metrics {
@@ -146,6 +170,32 @@ fn plant(name: &str) -> Result<&'static Plant> {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::RobustCheck {
+            samples,
+            spread,
+            seed,
+            controller,
+            workers,
+            out,
+        } => {
+            if samples == 0 {
+                bail!("--samples must be at least 1");
+            }
+            if !(0.0..1.0).contains(&spread) {
+                bail!("--spread must be in [0, 1), not {spread}");
+            }
+            let cfg = CheckConfig {
+                fmus: FmuPaths::in_dir(&cli.dist)?,
+                samples,
+                spread,
+                seed,
+                controller: lookup(cases::experiments().controller(&controller))?,
+                workers: workers.unwrap_or_else(|| {
+                    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+                }),
+            };
+            robust_check_command(&cfg, out.as_deref())
+        }
         Command::Metrics {
             case: key,
             trajectory,
@@ -336,6 +386,72 @@ fn metrics_json(m: &RunMetrics) -> Value {
     json!({"pitch": axis(&m.pitch), "yaw": axis(&m.yaw), "peak_v": [number(m.peak_v[0]), number(m.peak_v[1])]})
 }
 
+/// The progress bar of a long command: `len` items named `items`.
+fn progress_bar(len: u64, items: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} {items} ({{per_sec}}, eta {{eta}})"
+        ))
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}
+
+fn robust_check_command(cfg: &CheckConfig, out: Option<&Path>) -> Result<()> {
+    let stop = AtomicBool::new(false);
+    let bar = progress_bar(cfg.samples, "plants");
+    let t0 = Instant::now();
+    let results = robust_check::run(cfg, &stop, |_| bar.inc(1))?;
+    let wall = t0.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let plants: Vec<PlantOutcomes> = results.into_iter().map(|(_, p)| p).collect();
+    let worst = WorstCase::of(&plants);
+    let violating = |check: &dyn Fn(&WorstCase) -> bool| {
+        plants
+            .iter()
+            .filter(|p| !check(&WorstCase::of(std::slice::from_ref(p))))
+            .count()
+    };
+    let b = robust::BOUNDS;
+    let over = violating(&|w| w.failures == 0 && w.worst_overshoot() <= b.overshoot_percent);
+    let settle = violating(&|w| w.failures == 0 && w.worst_settling() <= b.settling_time);
+    let reject = violating(&|w| w.failures == 0 && w.worst_late_error() <= b.rejection);
+    let all = violating(&|w| w.meets(&b));
+    let report = format!(
+        "## Robust check: controller {} ({}), {} plants (+-{} %, seed {}), {} runs of {} s through the FMUs in {wall:.1} s on {} workers\n\n\
+         plants outside a bound: overshoot {over}, settling {settle}, rejection {reject}; any bound {all}\n\n\
+         worst case of each bound (parameters as factors on nominal):\n\n```text\n{}```\n\n{}\n",
+        cfg.controller.name,
+        cfg.controller.title,
+        plants.len(),
+        100.0 * cfg.spread,
+        cfg.seed,
+        plants.len() * robust::SCENARIOS.len(),
+        cases::experiments().t_stop,
+        cfg.workers,
+        worst.report(),
+        robust::SCENARIOS
+            .iter()
+            .enumerate()
+            .take(2)
+            .map(|(k, sc)| format!(
+                "- {}: {}",
+                sc.name(),
+                WorstCase::of_run(&plants, k).step_summary()
+            ))
+            .collect::<Vec<_>>()
+            .join("\n"),
+    );
+    println!("{report}");
+    if let Some(path) = out {
+        std::fs::write(path, &report).with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("heli_sweep: wrote {}", path.display());
+    }
+    Ok(())
+}
+
 fn sweep_command(cfg: &SweepConfig, out: &Path) -> Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     {
@@ -346,14 +462,7 @@ fn sweep_command(cfg: &SweepConfig, out: &Path) -> Result<()> {
         })
         .context("installing the Ctrl-C handler")?;
     }
-    let bar = ProgressBar::new(cfg.jobs());
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} runs ({per_sec}, eta {eta})",
-        )
-        .expect("a valid template")
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar(cfg.jobs(), "runs");
     let samples_csv = out.join("samples.csv");
     // The rows are written as the runs finish (in row order), not held until the end.
     let mut rows = SamplesWriter::create(&samples_csv, cfg.t_stop)?;
