@@ -544,7 +544,8 @@ mod tests {
         for (name, v) in &claims {
             assert_eq!(get("claims", name), Some(Value::Real(*v)), "{name}");
         }
-        let text = ssv(&sets[1]);
+        let lqr = sets.iter().find(|s| s.name == "lqr").expect("an lqr set");
+        let text = ssv(lqr);
         assert!(text.contains("name=\"lqr\""));
         assert!(text.contains("<ssv:Parameter name=\"mode_number\"><ssv:Integer value=\"2\"/>"));
     }

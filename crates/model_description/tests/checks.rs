@@ -366,19 +366,12 @@ fn output_depends_on_a_variable_that_is_not_known() {
     );
 }
 
-const MODEL_EXCHANGE: &str = r#"<ModelExchange modelIdentifier="heli_plant" providesDirectionalDerivative="false"/>
-  <CoSimulation"#;
-
+/// The plant declares `<ModelExchange>` before `<CoSimulation>`: the first occurrence of an
+/// attribute shared by both is the Model Exchange one.
 #[test]
 fn model_exchange_must_share_the_identifier() {
     refused(
-        |s| {
-            s.replacen(
-                "<CoSimulation",
-                &MODEL_EXCHANGE.replace(r#"="heli_plant""#, r#"="other""#),
-                1,
-            )
-        },
+        |s| s.replacen(r#"modelIdentifier="heli_plant""#, r#"modelIdentifier="other""#, 1),
         "ModelExchange/@modelIdentifier must be \"heli_plant\"",
     );
 }
@@ -388,8 +381,8 @@ fn model_exchange_must_agree_on_directional_derivatives() {
     refused(
         |s| {
             s.replacen(
-                "<CoSimulation",
-                &MODEL_EXCHANGE.replace(r#""false""#, r#""true""#),
+                r#"providesDirectionalDerivative="true""#,
+                r#"providesDirectionalDerivative="false""#,
                 1,
             )
         },
@@ -414,13 +407,10 @@ fn event_indicators_are_not_implemented() {
 #[test]
 fn a_model_exchange_element_is_read() {
     let dir = tempfile::tempdir().unwrap();
-    let text = description("heli_plant");
-    let with_me = if text.contains("<ModelExchange") {
-        text
-    } else {
-        text.replacen("<CoSimulation", MODEL_EXCHANGE, 1)
-    };
     let path = dir.path().join("heli_plant.xml");
-    std::fs::write(&path, with_me).unwrap();
+    std::fs::write(&path, description("heli_plant")).unwrap();
     assert!(model_description::load(&path).unwrap().model_exchange);
+    let path = dir.path().join("heli_controller.xml");
+    std::fs::write(&path, description("heli_controller")).unwrap();
+    assert!(!model_description::load(&path).unwrap().model_exchange);
 }

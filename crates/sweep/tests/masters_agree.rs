@@ -60,6 +60,6 @@ fn in_process_loop_equals_the_fmu_master() {
             }
         }
     }
-    // 4 cases on 2 plants and 1 on the nonlinear plant only, 3 controllers each.
-    assert_eq!(compared, 27);
+    // 4 cases on 2 plants and 1 on the nonlinear plant only, every named controller in each.
+    assert_eq!(compared, 9 * e.controllers.len());
 }
