@@ -371,7 +371,13 @@ fn output_depends_on_a_variable_that_is_not_known() {
 #[test]
 fn model_exchange_must_share_the_identifier() {
     refused(
-        |s| s.replacen(r#"modelIdentifier="heli_plant""#, r#"modelIdentifier="other""#, 1),
+        |s| {
+            s.replacen(
+                r#"modelIdentifier="heli_plant""#,
+                r#"modelIdentifier="other""#,
+                1,
+            )
+        },
         "ModelExchange/@modelIdentifier must be \"heli_plant\"",
     );
 }
