@@ -148,6 +148,12 @@ pub fn communication_points(t_stop: f64, h: f64) -> Result<Vec<f64>, GridError> 
     Ok(points)
 }
 
+/// A response has diverged once |pitch| or |yaw| exceeds this (rad), or an angle is not
+/// finite: far outside anything a stable loop does after a 1 rad step (the models would go on
+/// integrating a diverging state, so a run is stopped there). The sweep and the robust design
+/// both stop their runs by it.
+pub const DIVERGENCE_BOUND: f64 = 10.0;
+
 /// One communication point as the scheme saw it: the values held over the step from `t`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
@@ -161,6 +167,15 @@ pub struct Sample {
     /// Reference r(t) and disturbance d(t).
     pub r: [f64; 2],
     pub d: [f64; 2],
+}
+
+impl Sample {
+    /// Are both angles finite and within [`DIVERGENCE_BOUND`]?
+    pub fn angles_bounded(&self) -> bool {
+        self.y[..2]
+            .iter()
+            .all(|a| a.is_finite() && a.abs() < DIVERGENCE_BOUND)
+    }
 }
 
 /// What the observer wants after a sample.

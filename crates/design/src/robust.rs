@@ -124,8 +124,6 @@ const FAILURE: f64 = 1e6;
 const PENALTY_WEIGHT: f64 = 10.0;
 /// Weight of the mean settling time next to the worst.
 const MEAN_WEIGHT: f64 = 0.2;
-/// |pitch| or |yaw| above this (rad) ends a run as diverged.
-const DIVERGENCE_BOUND: f64 = 10.0;
 
 /// The design variables, see the module header.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -332,13 +330,6 @@ pub fn outcome(
     }
 }
 
-/// True while the sample's angles are finite and within the divergence bound.
-pub fn bounded(y: &[f64; 4]) -> bool {
-    y[..2]
-        .iter()
-        .all(|a| a.is_finite() && a.abs() < DIVERGENCE_BOUND)
-}
-
 /// One run in process.
 fn run_in_process(
     units: &mut InProcess,
@@ -347,7 +338,7 @@ fn run_in_process(
 ) -> Result<RunEnd, String> {
     rec.clear();
     experiment::run(units, exp, |s| {
-        if !bounded(&s.y) {
+        if !s.angles_bounded() {
             return Flow::Stop;
         }
         rec.push(s);

@@ -7,10 +7,8 @@ use heli_models::metrics::RunMetrics;
 
 use crate::master::Master;
 
-/// A response is called unstable once |pitch| or |yaw| exceeds this (rad), or a value is not
-/// finite: far outside anything a stable loop does after a 1 rad step (the FMUs would go on
-/// integrating a diverging state, so the run is stopped there).
-pub const DIVERGENCE_BOUND: f64 = 10.0;
+/// Where a run is stopped as diverged (defined with the scheme, in `heli_models::experiment`).
+pub use heli_models::experiment::DIVERGENCE_BOUND;
 
 /// How a sample's run ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,10 +44,7 @@ pub fn run(
 ) -> Result<(End, Option<RunMetrics>)> {
     rec.clear();
     let outcome = master.run(exp, |s| {
-        let bounded = s.y[..2]
-            .iter()
-            .all(|a| a.is_finite() && a.abs() < DIVERGENCE_BOUND);
-        if !bounded {
+        if !s.angles_bounded() {
             return Flow::Stop;
         }
         rec.push(s);

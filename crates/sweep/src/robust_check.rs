@@ -45,7 +45,7 @@ pub fn check_plant(
         );
         rec.clear();
         let end = master.run(&exp, |s| {
-            if !robust::bounded(&s.y) {
+            if !s.angles_bounded() {
                 return Flow::Stop;
             }
             rec.push(s);
