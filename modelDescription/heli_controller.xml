@@ -12,9 +12,11 @@
                xh' = A xh + B u + Lp (y - C xh) + B dh,   dh' = Li (y - C xh)
                (setpoint weights b default to 1: u = Kp e + Ki z - K1 xh, the paper's PI)
   saturation:  V = clamp(u + u_ff, +-V_max), u_lim = V - u_ff; the observer is driven by u_lim and a
-               limited axis i gets back-calculation, z_i' = e_i + (u_lim,i - u_i) / (ki_i T_aw). The
-               limits are decided at each communication point and held over the step, as the plant
-               holds the voltage.
+               limited axis i gets back-calculation, z_i' = e_i + (u_lim,i - u_i) / (ki_i T_aw).
+               Co-Simulation decides the limited axes at each communication point and holds them
+               and u_lim over the step, as the plant holds the voltage; Model Exchange decides them
+               at every evaluation from the current states and inputs (a continuous right-hand
+               side, no events). The two differ by O(h).
   lqr:         u = -K_lqr (x - [r; 0]) with the measured x; z, xh and dh stay at 0.
 
   Gain matrices are 1-based and row-major: K1[i,j] is row i (i = 1: pitch motor, 2: yaw motor),
@@ -33,6 +35,14 @@
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
 
+  <ModelExchange
+    modelIdentifier="heli_controller"
+    completedIntegratorStepNotNeeded="true"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="true"/>
+
   <CoSimulation
     modelIdentifier="heli_controller"
     canHandleVariableCommunicationStepSize="true"
@@ -43,7 +53,7 @@
     canNotUseMemoryManagementFunctions="true"
     canGetAndSetFMUstate="true"
     canSerializeFMUstate="true"
-    providesDirectionalDerivative="false"/>
+    providesDirectionalDerivative="true"/>
 
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/><DisplayUnit name="deg" factor="57.29577951308232"/></Unit>
@@ -55,6 +65,8 @@
     <Unit name="V/(rad.s)"><BaseUnit kg="1" m="2" s="-4" A="-1" rad="-1"/></Unit>
     <Unit name="1/s"><BaseUnit s="-1"/></Unit>
     <Unit name="1/s2"><BaseUnit s="-2"/></Unit>
+    <Unit name="rad/s2"><BaseUnit s="-2" rad="1"/><DisplayUnit name="deg/s2" factor="57.29577951308232"/></Unit>
+    <Unit name="V/s"><BaseUnit kg="1" m="2" s="-4" A="-1"/></Unit>
     <Unit name="N.m/V"><BaseUnit s="-1" A="1"/></Unit>
     <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
@@ -304,21 +316,59 @@
     <ScalarVariable name="mode_number" valueReference="36" causality="parameter" variability="fixed" initial="exact" description="Control law as the number of its ControllerMode item, for importers that cannot set Enumeration variables (libcosim ignores them): 0 = as mode says, 1 = pi_sfb_pio, 2 = lqr. A non-zero value that contradicts a non-default mode is an error at initialization">
       <Integer start="0" min="0" max="2"/>
     </ScalarVariable>
+    <!-- Model Exchange: the derivatives of the continuous states s = [z; xh; dh] (zero in lqr mode,
+         which has no controller dynamics). With saturation on, the limited axes are decided
+         continuously from the current states and inputs (a continuous, piecewise-linear right-hand
+         side: no events); Co-Simulation decides them at each communication point. -->
+    <ScalarVariable name="der(z_pitch)" valueReference="200" causality="local" variability="continuous" initial="calculated" description="Time derivative of z_pitch: pitch_ref - pitch, plus the back-calculation term on a limited axis">
+      <Real unit="rad" displayUnit="deg" derivative="17"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(z_yaw)" valueReference="201" causality="local" variability="continuous" initial="calculated" description="Time derivative of z_yaw: yaw_ref - yaw, plus the back-calculation term on a limited axis">
+      <Real unit="rad" displayUnit="deg" derivative="18"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(pitch_hat)" valueReference="202" causality="local" variability="continuous" initial="calculated" description="Time derivative of pitch_hat">
+      <Real unit="rad/s" displayUnit="deg/s" derivative="11"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(yaw_hat)" valueReference="203" causality="local" variability="continuous" initial="calculated" description="Time derivative of yaw_hat">
+      <Real unit="rad/s" displayUnit="deg/s" derivative="12"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(pitch_rate_hat)" valueReference="204" causality="local" variability="continuous" initial="calculated" description="Time derivative of pitch_rate_hat">
+      <Real unit="rad/s2" displayUnit="deg/s2" derivative="13"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(yaw_rate_hat)" valueReference="205" causality="local" variability="continuous" initial="calculated" description="Time derivative of yaw_rate_hat">
+      <Real unit="rad/s2" displayUnit="deg/s2" derivative="14"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(d_p_hat)" valueReference="206" causality="local" variability="continuous" initial="calculated" description="Time derivative of d_p_hat">
+      <Real unit="V/s" derivative="15"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(d_y_hat)" valueReference="207" causality="local" variability="continuous" initial="calculated" description="Time derivative of d_y_hat">
+      <Real unit="V/s" derivative="16"/>
+    </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
     <Outputs>
-      <Unknown index="7" dependencies="1 2 3 4 5 6"/>
-      <Unknown index="8" dependencies="1 2 3 4 5 6"/>
-      <Unknown index="9" dependencies="1 2 3 4 5 6"/>
-      <Unknown index="10" dependencies="1 2 3 4 5 6"/>
-      <Unknown index="11" dependencies=""/>
-      <Unknown index="12" dependencies=""/>
-      <Unknown index="13" dependencies=""/>
-      <Unknown index="14" dependencies=""/>
-      <Unknown index="15" dependencies=""/>
-      <Unknown index="16" dependencies=""/>
+      <Unknown index="7" dependencies="1 2 3 4 5 6 11 12 13 14 17"/>
+      <Unknown index="8" dependencies="1 2 3 4 5 6 11 12 13 14 18"/>
+      <Unknown index="9" dependencies="1 2 3 4 5 6 11 12 13 14 17"/>
+      <Unknown index="10" dependencies="1 2 3 4 5 6 11 12 13 14 18"/>
+      <Unknown index="11" dependencies="11"/>
+      <Unknown index="12" dependencies="12"/>
+      <Unknown index="13" dependencies="13"/>
+      <Unknown index="14" dependencies="14"/>
+      <Unknown index="15" dependencies="15"/>
+      <Unknown index="16" dependencies="16"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="71" dependencies="1 3 11 12 13 14 17"/>
+      <Unknown index="72" dependencies="2 3 4 11 12 13 14 18"/>
+      <Unknown index="73" dependencies="3 4 11 12 13"/>
+      <Unknown index="74" dependencies="3 4 11 12 14"/>
+      <Unknown index="75" dependencies="1 2 3 4 11 12 13 14 15 16 17 18"/>
+      <Unknown index="76" dependencies="1 2 3 4 11 12 13 14 15 16 17 18"/>
+      <Unknown index="77" dependencies="3 4 11 12"/>
+      <Unknown index="78" dependencies="3 4 11 12"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="7" dependencies="1 2 3 4 5 6 19 20 29 30 45 46 47 48 49 50 51 52 53 54 55 56 61 62 63 64 65 66 67 68 70"/>
       <Unknown index="8" dependencies="1 2 3 4 5 6 19 20 29 30 45 46 47 48 49 50 51 52 53 54 55 56 61 62 63 64 65 66 67 68 70"/>
@@ -330,6 +380,16 @@
       <Unknown index="14" dependencies=""/>
       <Unknown index="15" dependencies=""/>
       <Unknown index="16" dependencies=""/>
+      <Unknown index="17" dependencies=""/>
+      <Unknown index="18" dependencies=""/>
+      <Unknown index="71" dependencies="1 2 3 4 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70"/>
+      <Unknown index="72" dependencies="1 2 3 4 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70"/>
+      <Unknown index="73" dependencies="1 2 3 4 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70"/>
+      <Unknown index="74" dependencies="1 2 3 4 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70"/>
+      <Unknown index="75" dependencies="1 2 3 4 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70"/>
+      <Unknown index="76" dependencies="1 2 3 4 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70"/>
+      <Unknown index="77" dependencies="1 2 3 4 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70"/>
+      <Unknown index="78" dependencies="1 2 3 4 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

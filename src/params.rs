@@ -179,6 +179,14 @@ impl HeliParams {
         let tau = self.m * self.g * self.l * theta.cos();
         [self.k_yy * tau / det, -self.k_yp * tau / det]
     }
+
+    /// d u_ff / d theta = [[K_pp, K_py], [K_yp, K_yy]]^-1 [-m g l sin(theta); 0], in V/rad: the
+    /// slope of [`gravity_feedforward`](Self::gravity_feedforward), for directional derivatives.
+    pub fn gravity_feedforward_slope(&self, theta: f64) -> [f64; 2] {
+        let det = self.k_pp * self.k_yy - self.k_py * self.k_yp;
+        let dtau = -self.m * self.g * self.l * theta.sin();
+        [self.k_yy * dtau / det, -self.k_yp * dtau / det]
+    }
 }
 
 #[cfg(test)]
@@ -194,6 +202,24 @@ mod tests {
         assert!((u[0] - 0.072 * tau / det).abs() < 1e-12);
         assert!((u[1] + 0.0219 * tau / det).abs() < 1e-12);
         assert!((u[0] - 12.53297).abs() < 1e-5 && (u[1] + 3.812112).abs() < 1e-6);
+    }
+
+    #[test]
+    fn feedforward_slope_is_its_derivative() {
+        let p = HeliParams::PAPER;
+        for theta in [-1.2, -0.3, 0.0, 0.4, 1.5] {
+            let h = 1e-6;
+            let (plus, minus) = (
+                p.gravity_feedforward(theta + h),
+                p.gravity_feedforward(theta - h),
+            );
+            let slope = p.gravity_feedforward_slope(theta);
+            for i in 0..2 {
+                let fd = (plus[i] - minus[i]) / (2.0 * h);
+                assert!((slope[i] - fd).abs() < 1e-7 * fd.abs().max(1.0), "{theta}: {slope:?}");
+            }
+        }
+        assert_eq!(p.gravity_feedforward_slope(0.0), [-0.0, 0.0]);
     }
 
     #[test]

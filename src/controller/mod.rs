@@ -19,6 +19,7 @@
 //! [`state_space::limited_dynamics`]); a step with no limited axis is the unlimited step,
 //! bit for bit.
 
+mod continuous;
 pub mod exact_step;
 pub mod gains;
 pub mod law;
@@ -37,7 +38,7 @@ use crate::plant::linear_model::linear_design_model;
 use exact_step::{Discretization, LimitedDiscretization};
 pub use gains::PiSfbGains;
 pub use params::{ControllerParams, Mode, OutputLimit};
-use state_space::{N_INPUTS, N_LIMITED_INPUTS, N_STATES};
+use state_space::{N_INPUTS, N_STATES};
 use step_cache::StepCache;
 
 type ControllerValues = Values<{ table::N_REAL }, { table::N_INTEGER }, { table::N_BOOLEAN }>;
@@ -66,6 +67,8 @@ pub struct Controller {
     cache: StepCache<ControllerParams, Discretization>,
     /// Like `cache`, one per element of [`LIMITED_SELECTIONS`].
     limited_cache: [StepCache<ControllerParams, LimitedDiscretization>; 3],
+    /// The continuous-time matrices of Model Exchange's derivatives (derived like the caches).
+    continuous: Option<continuous::ContinuousDynamics>,
 }
 
 impl Controller {
@@ -221,6 +224,7 @@ impl Model for Controller {
             values: ControllerValues::from_start_values(&table::INFO),
             cache: StepCache::default(),
             limited_cache: Default::default(),
+            continuous: None,
         }
     }
 
@@ -305,6 +309,21 @@ impl Model for Controller {
         self.write_outputs(&p);
     }
 
+    fn update_derivatives(&mut self) {
+        let p = self.params();
+        self.write_derivatives(&p);
+    }
+
+    fn directional_derivative(
+        &self,
+        unknowns: &[usize],
+        knowns: &[usize],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ModelError> {
+        self.directional_derivative_at(unknowns, knowns, seed, out)
+    }
+
     fn do_step(&mut self, _time: f64, step: f64) -> Result<(), ModelError> {
         let p = self.params();
         if p.mode == Some(Mode::PiSfbPio) {
@@ -315,13 +334,7 @@ impl Model for Controller {
                     d.phi * s + d.gamma * w
                 }
                 Some((limited, u_lim)) => {
-                    let held = SVector::<f64, N_LIMITED_INPUTS>::from_fn(|i, _| {
-                        if i < N_INPUTS {
-                            w[i]
-                        } else {
-                            u_lim[i - N_INPUTS]
-                        }
-                    });
+                    let held = continuous::limited_inputs(&w, &u_lim);
                     let d = self
                         .limited_discretization(&p, step, limited)
                         .map_err(ModelError)?;
@@ -350,6 +363,7 @@ impl Model for Controller {
     fn values_restored(&mut self) {
         self.cache.clear();
         self.limited_cache.iter_mut().for_each(StepCache::clear);
+        self.continuous = None;
     }
 }
 

@@ -58,13 +58,6 @@ impl Plant {
         dynamics::rhs(&self.params(), x, self.effective_voltages(), self.linear())
     }
 
-    /// Writes the derivative variables `pitch_acc`, `yaw_acc` for the current state.
-    fn update_derivatives(&mut self) {
-        let d = self.derivatives_at(&self.state());
-        self.values.real[real::PITCH_ACC] = d[2];
-        self.values.real[real::YAW_ACC] = d[3];
-    }
-
     /// d(clamp(V) + d)/dV for the pitch and the yaw voltage: 0 where the clamp is active
     /// (|V| > V_max), else 1 (on the limit itself the clamp is the identity, and its one-sided
     /// derivative from inside is taken).
@@ -132,8 +125,12 @@ impl Model for Plant {
         r[real::YAW_RATE] = r[real::YAW_RATE_START];
     }
 
-    fn update_outputs(&mut self) {
-        self.update_derivatives();
+    /// The outputs are the states themselves (no `update_outputs`); the derivative variables
+    /// `pitch_acc`, `yaw_acc` (pitch_rate and yaw_rate are states) for the current state.
+    fn update_derivatives(&mut self) {
+        let d = self.derivatives_at(&self.state());
+        self.values.real[real::PITCH_ACC] = d[2];
+        self.values.real[real::YAW_ACC] = d[3];
     }
 
     fn directional_derivative(
@@ -212,7 +209,6 @@ impl Model for Plant {
         r[real::YAW] = x[1];
         r[real::PITCH_RATE] = x[2];
         r[real::YAW_RATE] = x[3];
-        self.update_derivatives();
         Ok(())
     }
 }
@@ -254,18 +250,18 @@ mod tests {
         {
             p.values.real[k] = v[i];
         }
-        p.update_outputs();
+        p.update_derivatives();
         p
     }
 
-    /// x' as Model Exchange reads it: the states written, `update_outputs`, then the
+    /// x' as Model Exchange reads it: the states written, `update_derivatives`, then the
     /// derivative variables of the generated state table.
     fn me_derivatives(p: &Plant, x: &[f64; 4]) -> [f64; 4] {
         let mut q = p.clone();
         for (s, &v) in Plant::info().states.iter().zip(x) {
             q.values.real[s.state] = v;
         }
-        q.update_outputs();
+        q.update_derivatives();
         let mut d = [0.0; 4];
         for (slot, s) in d.iter_mut().zip(Plant::info().states) {
             *slot = q.values.real[s.derivative];
@@ -300,11 +296,6 @@ mod tests {
             let reference = ode::integrate(|x| me_derivatives(&p, x), &x0, 0.05, MAX_SUBSTEP);
             p.do_step(0.0, 0.05).unwrap();
             assert_eq!(p.state(), reference);
-            // And the derivative variables are current after the step.
-            assert_eq!(
-                me_derivatives(&p, &p.state())[2..],
-                [p.values.real[real::PITCH_ACC], p.values.real[real::YAW_ACC]]
-            );
         }
         // Linear: the exact step is the exact solution of that function (RK4 of it with 1e-4
         // substeps agrees to rounding).
@@ -340,7 +331,7 @@ mod tests {
                 let at = |delta: f64| {
                     let mut q = p.clone();
                     q.values.real[known] += delta;
-                    q.update_outputs();
+                    q.update_derivatives();
                     UNKNOWNS.map(|u| q.values.real[u])
                 };
                 let (plus, minus) = (at(h), at(-h));

@@ -35,6 +35,10 @@ pub struct Instance<M: Model> {
     /// Inputs, parameters or (Model Exchange) states or time changed since outputs were last
     /// computed.
     pub(crate) dirty: bool,
+    /// The derivative variables (`VariableInfo::computed_derivative`) are current. Only reads
+    /// of them refresh them, so a Co-Simulation step, which never reads them, never computes
+    /// them; every refresh of the outputs and every step makes them stale.
+    derivatives_current: bool,
     /// FMU states handed out by this instance and not freed yet (see `handles.rs`: the
     /// `fmi2FMUstate` the importer gets is a token of this map).
     states: HandleMap<Snapshot<M>>,
@@ -51,6 +55,7 @@ impl<M: Model> Instance<M> {
             start_time: 0.0,
             stop_time: None,
             dirty: true,
+            derivatives_current: false,
             states: HandleMap::default(),
         }
     }
@@ -181,9 +186,20 @@ impl<M: Model> Instance<M> {
         }
         self.model.update_outputs();
         self.dirty = false;
+        self.derivatives_current = false;
     }
 
-    /// The shape of the three getters: outputs refreshed once, then every value looked up.
+    /// The outputs and the derivative variables current (before the derivatives are read).
+    pub(crate) fn refresh_derivatives(&mut self) {
+        self.refresh_outputs();
+        if !self.derivatives_current {
+            self.model.update_derivatives();
+            self.derivatives_current = true;
+        }
+    }
+
+    /// The shape of the three getters: outputs refreshed once, the derivative variables before
+    /// the first of them is read, then every value looked up.
     fn get_values<T>(
         &mut self,
         vrs: &[u32],
@@ -194,6 +210,9 @@ impl<M: Model> Instance<M> {
         self.refresh_outputs();
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
             let v = self.lookup(vr, kinds)?;
+            if v.computed_derivative {
+                self.refresh_derivatives();
+            }
             *slot = read(&self.model, v);
         }
         Ok(())
@@ -294,6 +313,7 @@ impl<M: Model> Instance<M> {
         self.model.reset_states();
         self.model.update_outputs();
         self.dirty = false;
+        self.derivatives_current = false;
         self.time = self.start_time;
         self.state = match self.interface {
             Interface::CoSimulation => CallingState::StepComplete,
@@ -425,6 +445,7 @@ impl<M: Model> Instance<M> {
         self.stop_time = s.stop_time;
         self.state = s.state;
         self.dirty = s.dirty;
+        self.derivatives_current = false;
         Ok(())
     }
 
@@ -510,8 +531,9 @@ impl<M: Model> Instance<M> {
         self.model
             .do_step(time, step)
             .map_err(|reason| Fmi2Error::StepFailed { time, reason })?;
-        // Model::do_step leaves the outputs consistent with the new state.
+        // Model::do_step leaves the outputs consistent with the new state (not the derivatives).
         self.dirty = false;
+        self.derivatives_current = false;
         self.time = end;
         Ok(())
     }

@@ -6,7 +6,7 @@
 //! The continuous states are variables of the model (`ModelInfo::states`: the state variable,
 //! its derivative variable, its nominal), so the state vector is read and written in the
 //! model's value storage, and the derivatives are the derivative variables after
-//! `Model::update_outputs`: the function a Co-Simulation step integrates.
+//! `Model::update_derivatives`: the function a Co-Simulation step integrates.
 
 use fmu_model::{Causality, Model, Number, VarKind, VariableInfo};
 
@@ -113,7 +113,7 @@ impl<M: Model> Instance<M> {
 
     pub fn get_derivatives(&mut self, out: &mut [f64]) -> Result<(), Fmi2Error> {
         self.check_nx(out.len())?;
-        self.refresh_outputs();
+        self.refresh_derivatives();
         let real = self.model.values().real;
         for (slot, s) in out.iter_mut().zip(M::info().states) {
             *slot = real[s.derivative];

@@ -88,6 +88,9 @@ pub struct VariableInfo {
     pub unit: Option<&'static str>,
     /// Items (name, value) of an Enumeration's type (empty for other kinds).
     pub enum_items: &'static [(&'static str, i32)],
+    /// The variable is the derivative of a continuous state and not itself a state: its value
+    /// is written by [`Model::update_derivatives`], which the layer calls before it is read.
+    pub computed_derivative: bool,
 }
 
 impl VariableInfo {
@@ -334,15 +337,22 @@ pub trait Model: Clone + Send + 'static {
     /// not panic even on parameters that `validate` would reject.
     fn reset_states(&mut self);
 
-    /// Recompute every variable computed from the states and the inputs: outputs with direct
-    /// feedthrough and the derivative variables of [`ModelInfo::states`]. Called before a
-    /// `fmi2Get*` (and, in Model Exchange, `fmi2GetDerivatives`) that follows a change of
-    /// inputs, parameters or states. Models without such variables keep the default.
+    /// Recompute the outputs with direct feedthrough (and any other variable computed from the
+    /// states and the inputs, except the derivatives below). Called before a `fmi2Get*` that
+    /// follows a change of inputs, parameters or states. Models without such variables keep
+    /// the default.
+    fn update_outputs(&mut self) {}
+
+    /// Write the derivative variables of [`ModelInfo::states`] (those with
+    /// [`VariableInfo::computed_derivative`]) for the current states and inputs. The layer
+    /// calls it, after `update_outputs`, only before they are read: `fmi2GetDerivatives`, or a
+    /// `fmi2GetReal` of one of them, after a change. A Co-Simulation step never needs them, so
+    /// it does not pay for them.
     ///
     /// In Model Exchange the layer writes the states themselves (`fmi2SetContinuousStates`)
     /// and reads the derivatives from their variables after this call: a Co-Simulation step
     /// must integrate exactly this derivative function (one set of equations).
-    fn update_outputs(&mut self) {}
+    fn update_derivatives(&mut self) {}
 
     /// Partial derivatives at the current point (`fmi2GetDirectionalDerivative`):
     /// `out[i] = sum_j d(unknowns[i])/d(knowns[j]) * seed[j]`, all arguments Real storage
@@ -365,7 +375,7 @@ pub trait Model: Clone + Send + 'static {
 
     /// Advance the model from `time` to `time + step` with the inputs held constant, and leave
     /// the outputs consistent with the new state and those inputs (the layer does not call
-    /// `update_outputs` around a step). On error the model must be left exactly as it was (the
+    /// `update_outputs` around a step; the derivative variables may be left stale). On error the model must be left exactly as it was (the
     /// step is atomic).
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), ModelError>;
 

@@ -273,8 +273,16 @@ pub fn generate(model: &ModelDescription, out: &mut String) -> Result<(), String
         model.variables.len()
     )
     .unwrap();
-    for (v, idx) in model.variables.iter().zip(&storage) {
-        writeln!(out, "        {},", variable_info(model, v, *idx)).unwrap();
+    for (position, (v, idx)) in model.variables.iter().zip(&storage).enumerate() {
+        // A derivative that is not itself a state (pitch_rate is both) is computed on demand.
+        let computed_derivative = model.states.iter().any(|&(_, d)| d == position)
+            && !model.states.iter().any(|&(s, _)| s == position);
+        writeln!(
+            out,
+            "        {},",
+            variable_info(model, v, *idx, computed_derivative)
+        )
+        .unwrap();
     }
     writeln!(out, "    ];").unwrap();
     let cats: Vec<String> = model.log_categories.iter().map(|c| rust_str(c)).collect();
@@ -331,7 +339,12 @@ pub fn generate(model: &ModelDescription, out: &mut String) -> Result<(), String
 }
 
 /// The `VariableInfo { ... }` literal of one variable.
-fn variable_info(model: &ModelDescription, v: &Variable, index: usize) -> String {
+fn variable_info(
+    model: &ModelDescription,
+    v: &Variable,
+    index: usize,
+    computed_derivative: bool,
+) -> String {
     let kind = format!("VarKind::{}", v.kind.as_str());
     let causality = match v.causality.as_str() {
         "parameter" => "Causality::Parameter",
@@ -384,7 +397,7 @@ fn variable_info(model: &ModelDescription, v: &Variable, index: usize) -> String
         None => "None".to_string(),
     };
     format!(
-        "VariableInfo {{ name: {}, vr: {}, kind: {kind}, index: {index}, causality: {causality}, variability: {variability}, initial: {initial}, start: {start}, min: {}, max: {}, unit: {}, enum_items: {enum_items} }}",
+        "VariableInfo {{ name: {}, vr: {}, kind: {kind}, index: {index}, causality: {causality}, variability: {variability}, initial: {initial}, start: {start}, min: {}, max: {}, unit: {}, enum_items: {enum_items}, computed_derivative: {computed_derivative} }}",
         rust_str(&v.name),
         v.value_reference,
         opt(v.min),

@@ -48,6 +48,7 @@ const fn real(
         max: None,
         unit: Some("1"),
         enum_items: &[],
+        computed_derivative: false,
     }
 }
 
@@ -79,6 +80,7 @@ pub static VARIABLES: [VariableInfo; 8] = [
         max: None,
         unit: None,
         enum_items: &[("first", 1), ("second", 2)],
+        computed_derivative: false,
     },
     VariableInfo {
         name: "on",
@@ -93,9 +95,11 @@ pub static VARIABLES: [VariableInfo; 8] = [
         max: None,
         unit: None,
         enum_items: &[],
+        computed_derivative: false,
     },
     VariableInfo {
         causality: Causality::Local,
+        computed_derivative: true,
         ..real("xdot", XDOT, 5, Causality::Output, Start::None)
     },
 ];
@@ -173,7 +177,7 @@ impl Model for Toy {
         self.values.real[1] = self.values.real[3];
     }
 
-    fn update_outputs(&mut self) {
+    fn update_derivatives(&mut self) {
         let r = &mut self.values.real;
         r[5] = r[0] - r[2] * r[1];
     }
@@ -213,7 +217,6 @@ impl Model for Toy {
             r[1] += dt * (r[0] - r[2] * r[1]);
             t += dt;
         }
-        self.update_outputs();
         Ok(())
     }
 }
