@@ -216,7 +216,10 @@ mod tests {
             let slope = p.gravity_feedforward_slope(theta);
             for i in 0..2 {
                 let fd = (plus[i] - minus[i]) / (2.0 * h);
-                assert!((slope[i] - fd).abs() < 1e-7 * fd.abs().max(1.0), "{theta}: {slope:?}");
+                assert!(
+                    (slope[i] - fd).abs() < 1e-7 * fd.abs().max(1.0),
+                    "{theta}: {slope:?}"
+                );
             }
         }
         assert_eq!(p.gravity_feedforward_slope(0.0), [-0.0, 0.0]);

@@ -265,8 +265,17 @@ fn limited_matrices(p: &ControllerParams, limited: [bool; 2]) -> (StateMatrix, L
 }
 
 /// [w; u_lim], the held inputs of the limited dynamics.
-pub(super) fn limited_inputs(w: &SVector<f64, N_INPUTS>, u_lim: &Vector2<f64>) -> SVector<f64, N_LIMITED_INPUTS> {
-    SVector::from_fn(|i, _| if i < N_INPUTS { w[i] } else { u_lim[i - N_INPUTS] })
+pub(super) fn limited_inputs(
+    w: &SVector<f64, N_INPUTS>,
+    u_lim: &Vector2<f64>,
+) -> SVector<f64, N_LIMITED_INPUTS> {
+    SVector::from_fn(|i, _| {
+        if i < N_INPUTS {
+            w[i]
+        } else {
+            u_lim[i - N_INPUTS]
+        }
+    })
 }
 
 #[cfg(test)]
@@ -329,8 +338,8 @@ mod tests {
         );
         let dh = Vector2::new(r[real::D_P_HAT], r[real::D_Y_HAT]);
         let g = &p.gains;
-        let u = g.kp.component_mul(&(p.b.component_mul(&rf) - y)) + g.ki.component_mul(&z)
-            - g.k1 * xh;
+        let u =
+            g.kp.component_mul(&(p.b.component_mul(&rf) - y)) + g.ki.component_mul(&z) - g.k1 * xh;
         let ff = Vector2::from(p.nominal.gravity_feedforward(y[0]));
         let mut u_obs = u;
         let mut back = Vector2::zeros();
@@ -363,7 +372,12 @@ mod tests {
         for k in 0..400 {
             let saturation = k % 2 == 1;
             // Tight limits so that about half of the saturated points are limited.
-            let mut c = random_point(&mut rng, controllermode::PI_SFB_PIO, saturation, [14.0, 4.0]);
+            let mut c = random_point(
+                &mut rng,
+                controllermode::PI_SFB_PIO,
+                saturation,
+                [14.0, 4.0],
+            );
             let p = c.params();
             limited_points += usize::from(c.limited_axes(&p).is_some());
             c.update_derivatives();
@@ -385,7 +399,12 @@ mod tests {
         // lqr: no controller dynamics.
         let mut c = random_point(&mut rng, controllermode::LQR, true, [1.0, 1.0]);
         c.update_derivatives();
-        assert!(Controller::info().states.iter().all(|s| c.values.real[s.derivative] == 0.0));
+        assert!(
+            Controller::info()
+                .states
+                .iter()
+                .all(|s| c.values.real[s.derivative] == 0.0)
+        );
     }
 
     /// The state vector of Model Exchange is s = [z; xh; dh], each with its der() variable.
@@ -435,7 +454,10 @@ mod tests {
                 cs.do_step(0.0, h).unwrap();
                 let me = ode::integrate(me_rhs(&c), &state_of(&c), h, substep);
                 for (a, b) in state_of(&cs).iter().zip(me) {
-                    assert!((a - b).abs() < 1e-10 * b.abs().max(1.0), "h = {h}: {a} vs {b}");
+                    assert!(
+                        (a - b).abs() < 1e-10 * b.abs().max(1.0),
+                        "h = {h}: {a} vs {b}"
+                    );
                 }
             }
         }
@@ -486,8 +508,14 @@ mod tests {
         // of 10 over two decades (the lag of the Co-Simulation's switch is a fraction of h
         // that depends on where the switch falls in the grid).
         assert!(deviations.windows(2).all(|d| d[1] < d[0]), "{deviations:?}");
-        let per_h: Vec<f64> = deviations.iter().zip([1e-3, 1e-4, 1e-5]).map(|(d, h)| d / h).collect();
-        let (lo, hi) = per_h.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+        let per_h: Vec<f64> = deviations
+            .iter()
+            .zip([1e-3, 1e-4, 1e-5])
+            .map(|(d, h)| d / h)
+            .collect();
+        let (lo, hi) = per_h.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
         assert!(hi / lo < 10.0, "deviation / h: {per_h:?}");
     }
 
@@ -560,8 +588,14 @@ mod tests {
         }
         let c = Controller::new();
         let mut d = [0.0];
-        assert!(c.directional_derivative(&[real::KP_1], &[real::PITCH], &[1.0], &mut d).is_err());
-        assert!(c.directional_derivative(&[real::U_P], &[real::KP_1], &[1.0], &mut d).is_err());
+        assert!(
+            c.directional_derivative(&[real::KP_1], &[real::PITCH], &[1.0], &mut d)
+                .is_err()
+        );
+        assert!(
+            c.directional_derivative(&[real::U_P], &[real::KP_1], &[1.0], &mut d)
+                .is_err()
+        );
     }
 
     /// Without the limit, the Jacobian of s' is (F, G) exactly.

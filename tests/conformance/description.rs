@@ -58,6 +58,11 @@ pub struct Variable {
     pub enum_items: Vec<i32>,
     /// Listed under `<ModelStructure><InitialUnknowns>`.
     pub initial_unknown: bool,
+    /// `Real/@derivative`: the index (from 1) of the state this variable is the derivative of.
+    pub derivative_of: Option<usize>,
+    /// The `dependencies` of this variable under `<ModelStructure><Outputs>` or
+    /// `<Derivatives>` (indices from 1); `None` when it is listed in neither.
+    pub dependencies: Option<Vec<usize>>,
 }
 
 impl Variable {
@@ -125,6 +130,20 @@ impl Description {
 
     pub fn of_access(&self, access: Kind) -> impl Iterator<Item = &Variable> {
         self.variables.iter().filter(move |v| v.access() == access)
+    }
+
+    /// Is `v` a derivative whose value the FMU computes from the states and inputs (a
+    /// derivative that is not itself a state, such as `der(z_pitch)` or `pitch_acc`)?
+    pub fn is_computed_derivative(&self, v: &Variable) -> bool {
+        let position = self
+            .variables
+            .iter()
+            .position(|w| w.vr == v.vr && w.kind == v.kind);
+        v.derivative_of.is_some()
+            && !self
+                .variables
+                .iter()
+                .any(|w| w.derivative_of.is_some() && w.derivative_of == position.map(|p| p + 1))
     }
 
     /// A value reference that no variable of the model uses.
@@ -225,6 +244,7 @@ pub fn parse(xml: &str) -> Result<Description, String> {
     let mut current_type: Option<String> = None;
     let mut declared: Vec<Option<String>> = Vec::new();
     let mut initial_unknowns: Vec<usize> = Vec::new();
+    let mut structure: Vec<(usize, Vec<usize>)> = Vec::new();
     // Attributes of the ScalarVariable being read.
     let mut sv: Option<Vec<(String, String)>> = None;
     loop {
@@ -321,6 +341,8 @@ pub fn parse(xml: &str) -> Result<Description, String> {
                     max: number(&a, "max")?,
                     enum_items: Vec::new(),
                     initial_unknown: false,
+                    derivative_of: get(&a, "derivative").and_then(|x| x.parse().ok()),
+                    dependencies: None,
                 });
                 declared.push(get(&a, "declaredType").map(String::from));
             }
@@ -329,6 +351,20 @@ pub fn parse(xml: &str) -> Result<Description, String> {
                     .and_then(|s| s.parse().ok())
                     .ok_or("Unknown without index")?;
                 initial_unknowns.push(index);
+            }
+            "Unknown" if parent == "Outputs" || parent == "Derivatives" => {
+                let index: usize = get(&a, "index")
+                    .and_then(|s| s.parse().ok())
+                    .ok_or("Unknown without index")?;
+                let deps = get(&a, "dependencies")
+                    .unwrap_or("")
+                    .split_whitespace()
+                    .map(|d| {
+                        d.parse()
+                            .map_err(|_| format!("dependency {d:?} is not an index"))
+                    })
+                    .collect::<Result<Vec<usize>, String>>()?;
+                structure.push((index, deps));
             }
             _ => {}
         }
@@ -345,6 +381,12 @@ pub fn parse(xml: &str) -> Result<Description, String> {
                 .map(|(_, items)| items.clone())
                 .ok_or_else(|| format!("unknown Enumeration type {ty}"))?;
         }
+    }
+    for (index, deps) in structure {
+        d.variables
+            .get_mut(index - 1)
+            .ok_or_else(|| format!("Unknown index {index} out of range"))?
+            .dependencies = Some(deps);
     }
     for index in initial_unknowns {
         // `index` counts ScalarVariables from 1, in document order.

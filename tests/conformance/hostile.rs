@@ -700,6 +700,52 @@ fn non_finite_and_out_of_range_values_are_rejected_and_change_nothing() {
     failures.assert_none("non-finite and out-of-range values", n);
 }
 
+/// Finite but huge inputs (1e308) whose computed values overflow: every fmi2GetReal of a
+/// computed variable (an output or a derivative) returns finite values with fmi2OK, or
+/// fmi2Error with one message naming it, never an infinity or NaN.
+#[test]
+fn overflowing_computed_values_are_errors_not_infinities() {
+    let mut failures = Failures::default();
+    let mut n = 0;
+    for fmu in fmu::all() {
+        let d = &fmu.description;
+        let inputs: Vec<u32> = d
+            .of_access(Kind::Real)
+            .filter(|v| v.causality == Causality::Input)
+            .map(|v| v.vr)
+            .collect();
+        let computed: Vec<&Variable> = d
+            .of_access(Kind::Real)
+            .filter(|v| v.causality == Causality::Output || d.is_computed_derivative(v))
+            .collect();
+        let mut errors = 0;
+        for v in &computed {
+            n += 1;
+            let inst = drive(fmu, State::StepComplete, "overflow").expect("reachable");
+            assert_eq!(inst.set_real(&inputs, &vec![1e308; inputs.len()]), OK);
+            inst.sink.take();
+            let (s, got) = inst.get_real(&[v.vr]);
+            let case = format!("{} with every input at 1e308", v.name);
+            if s == OK {
+                failures.check(got[0].is_finite(), || {
+                    format!("{}: {case}: fmi2OK with {}", fmu.id(), got[0])
+                });
+                inst.sink.take();
+            } else {
+                errors += 1;
+                checks::expect_rejected(&mut failures, &inst, s, "fmi2GetReal", &case);
+            }
+        }
+        // The controller's voltages overflow (kp 1e308): the case is exercised.
+        if fmu.id() == "heli_controller" {
+            failures.check(errors > 0, || {
+                "heli_controller: no computed value overflowed".into()
+            });
+        }
+    }
+    failures.assert_none("overflowing computed values", n);
+}
+
 /// fmi2SetupExperiment with impossible times.
 #[test]
 fn impossible_experiments_are_rejected() {

@@ -15,6 +15,8 @@
 //! - `logging`: the logger contract (one readable message per error, silence when off).
 //! - `model_exchange`: the Model Exchange state machine (section 3.2.3, every function in every
 //!   state), the state vector's arguments, event indicators, FMU states in Model Exchange.
+//! - `jacobian`: directional derivatives against central differences, and the declared
+//!   `ModelStructure` dependencies against the partial derivatives that are non-zero.
 
 mod calling_sequence;
 mod checks;
@@ -23,6 +25,7 @@ mod fmu;
 mod fmu_state;
 mod forge;
 mod hostile;
+mod jacobian;
 mod log_sink;
 mod logging;
 mod model_exchange;

@@ -160,6 +160,11 @@ pub enum Fmi2Error {
     NonFiniteDerivative {
         name: &'static str,
     },
+    /// fmi2GetReal: a computed value (an output or a derivative variable) overflows at these
+    /// states and inputs (every value that is stored is checked finite when it is written).
+    NonFiniteValue {
+        name: &'static str,
+    },
     /// fmi2GetDirectionalDerivative: a vUnknown_ref that is not an output, state or derivative.
     NotAnUnknown {
         vr: u32,
@@ -340,6 +345,10 @@ impl fmt::Display for Fmi2Error {
             Fmi2Error::NonFiniteDerivative { name } => write!(
                 f,
                 "the derivative of {name} is not finite at these states and inputs (retry with a smaller step)"
+            ),
+            Fmi2Error::NonFiniteValue { name } => write!(
+                f,
+                "{name} is not finite at these states and inputs (its computation overflows)"
             ),
             Fmi2Error::NotAnUnknown { vr, name } => write!(
                 f,

@@ -345,7 +345,14 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Fmi2Error> {
-        self.get_values(vrs, out, &[VarKind::Real], |m, v| m.values().real[v.index])
+        self.get_values(vrs, out, &[VarKind::Real], |m, v| m.values().real[v.index])?;
+        // Stored values are finite (every write is checked); a computed one may overflow.
+        match out.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(Fmi2Error::NonFiniteValue {
+                name: M::info().variable(vrs[i]).map_or("?", |v| v.name),
+            }),
+            None => Ok(()),
+        }
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), Fmi2Error> {
