@@ -344,6 +344,7 @@ def experiment(
         controller_start=controller_start_values(case, plant, EXPERIMENTS.controller(controller_kind)),
         reference=constant_signal(case.reference),
         disturbance=case.disturbance_at,
+        breakpoints=() if case.disturbance is None else (case.disturbance.onset,),
         t_stop=t_stop,
         step=step,
     )

@@ -39,6 +39,7 @@ recorded inputs are the values held over the step that starts at ``t_k``.
 from __future__ import annotations
 
 import shutil
+from ctypes import POINTER, c_double
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,7 +47,7 @@ from typing import Any, Literal
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Model, FMU2Slave
 from numpy.typing import NDArray
 
 Value = float | int | bool | str
@@ -78,6 +79,10 @@ class FmuUnit:
     guid: str
     variables: Mapping[str, Any]
     """name -> fmpy ``ScalarVariable`` (``valueReference``, ``type``, ``causality``, ``start``)."""
+    states: tuple[str, ...] = ()
+    """The continuous states (Model Exchange), in the order of the state vector."""
+    derivatives: tuple[str, ...] = ()
+    """Their derivative variables, in the same order."""
 
     def names(self, causality: str) -> list[str]:
         """Names of the variables with this causality, in model-description order."""
@@ -130,6 +135,8 @@ def load_fmu(path: Path) -> FmuUnit:
         model_identifier=md.coSimulation.modelIdentifier,
         guid=md.guid,
         variables={v.name: v for v in md.modelVariables},
+        states=tuple(u.variable.derivative.name for u in md.derivatives),
+        derivatives=tuple(u.variable.name for u in md.derivatives),
     )
     _LOADED[path] = unit
     return unit
@@ -142,13 +149,21 @@ def unload_all() -> None:
     _LOADED.clear()
 
 
-class Slave:
-    """One instance of an FMU, with typed access by variable name."""
+Interface = Literal["CoSimulation", "ModelExchange"]
+"""The FMI 2.0 interface an instance is created for (our FMUs implement both)."""
 
-    def __init__(self, unit: FmuUnit, instance_name: str) -> None:
+
+class Slave:
+    """One instance of an FMU, with typed access by variable name: a Co-Simulation slave, or
+    (``interface="ModelExchange"``) a model whose states an external integrator advances
+    (:mod:`heli_cosim.me_loop`)."""
+
+    def __init__(self, unit: FmuUnit, instance_name: str, interface: Interface = "CoSimulation") -> None:
         self.unit = unit
         self.name = instance_name
-        self._fmu = FMU2Slave(
+        self.interface = interface
+        fmu_class = FMU2Slave if interface == "CoSimulation" else FMU2Model
+        self._fmu = fmu_class(
             guid=unit.guid,
             unzipDirectory=str(unit.unzipdir),
             modelIdentifier=unit.model_identifier,
@@ -197,15 +212,55 @@ class Slave:
         return [float(v) for v in self._fmu.getReal(refs)]
 
     def initialize(self, start: Mapping[str, Value], t_start: float, t_stop: float) -> None:
-        """Apply start values, ``setupExperiment``, enter and exit initialization mode."""
+        """Apply start values, ``setupExperiment``, enter and exit initialization mode (Model
+        Exchange: then the event iteration, which ends at once as the FMUs have no events, and
+        Continuous-Time Mode)."""
         self._fmu.setupExperiment(startTime=t_start, stopTime=t_stop)
         self.set_values(start)
         self._fmu.enterInitializationMode()
         self._fmu.exitInitializationMode()
         self._initialized = True
+        if self.interface == "ModelExchange":
+            while self._fmu.newDiscreteStates()[0]:
+                pass
+            self._fmu.enterContinuousTimeMode()
 
     def do_step(self, t: float, h: float) -> None:
         self._fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+
+    # --- Model Exchange -------------------------------------------------------------------
+
+    def n_states(self) -> int:
+        return len(self.unit.states)
+
+    def state_vrs(self) -> list[int]:
+        return self.vrs(self.unit.states)
+
+    def derivative_vrs(self) -> list[int]:
+        return self.vrs(self.unit.derivatives)
+
+    def set_time(self, t: float) -> None:
+        self._fmu.setTime(t)
+
+    def states(self) -> NDArray[np.float64]:
+        x = np.zeros(self.n_states())
+        self._fmu.getContinuousStates(x.ctypes.data_as(POINTER(c_double)), x.size)
+        return x
+
+    def set_states(self, x: NDArray[np.float64]) -> None:
+        x = np.ascontiguousarray(x, dtype=np.float64)
+        self._fmu.setContinuousStates(x.ctypes.data_as(POINTER(c_double)), x.size)
+
+    def derivatives(self) -> NDArray[np.float64]:
+        dx = np.zeros(self.n_states())
+        self._fmu.getDerivatives(dx.ctypes.data_as(POINTER(c_double)), dx.size)
+        return dx
+
+    def partials(self, unknowns: list[int], knowns: list[int]) -> NDArray[np.float64]:
+        """d unknowns / d knowns at the current values, one fmi2GetDirectionalDerivative (seed
+        1) per known: shape (len(unknowns), len(knowns))."""
+        columns = [self._fmu.getDirectionalDerivative(unknowns, [k], [1.0]) for k in knowns]
+        return np.array(columns, dtype=np.float64).reshape(len(knowns), len(unknowns)).T
 
     def free(self) -> None:
         """Terminate (if initialized) and free the instance; safe to call more than once."""
@@ -240,6 +295,10 @@ def zero_signal(t: float) -> tuple[float, float]:
 class Experiment:
     """Everything one closed-loop run needs besides the two FMUs.
 
+    ``breakpoints``: the times at which ``reference`` or ``disturbance`` jump (an integrator of
+    the Model Exchange loop restarts there; the co-simulation needs no such list, as it holds
+    the inputs over each step anyway).
+
     ``plant_start`` / ``controller_start``: start values by variable name (parameters such as
     ``K_pp`` or ``linear``, and the controller's ``mode``, gains and ``gravity_ff``); variables not
     named keep the FMU's defaults. ``reference`` r(t) in rad feeds ``pitch_ref``/``yaw_ref``;
@@ -252,6 +311,7 @@ class Experiment:
     controller_start: Mapping[str, Value] = field(default_factory=dict)
     reference: Signal = zero_signal
     disturbance: Signal = zero_signal
+    breakpoints: tuple[float, ...] = ()
     t_stop: float
     step: float
 

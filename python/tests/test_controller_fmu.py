@@ -28,7 +28,7 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 import scipy.linalg
-from fmpy import extract, read_model_description
+from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.logging import addLoggerProxy
 from fmpy.validation import validate_fmu
@@ -366,3 +366,36 @@ def test_unstable_lqr_gain_warns(make_controller: Callable[..., Controller]) -> 
     unstable = [e for e in np.linalg.eigvals(a - b @ gains.k_lqr) if e.real >= 0.0]
     warnings = [w for w in _warnings(c) if "LQR closed loop" in w]
     assert len(warnings) == len(unstable) >= 1, _warnings(c)
+
+
+# --- Model Exchange -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("gains,params", [(TUNED, PAPER_PARAMS), (COUPLED, PERTURBED_PARAMS)],
+                         ids=["tuned-paper", "coupled-perturbed"])
+def test_model_exchange_with_cvode_matches_the_exact_solution(
+    controller_fmu: Path, gains: Gains, params: Mapping[str, float]
+) -> None:
+    # fmpy integrates the controller's derivatives with CVode (its own step control); with the
+    # inputs constant the oracle is the exact solution s(t) = Phi(t) s(0) + Gamma(t) w.
+    w = np.array([1.0, 0.5, 0.2, -0.1])
+    start = {"b[1]": 1.0, "b[2]": 1.0, **gains.values(), **params,
+             **dict(zip(("pitch_ref", "yaw_ref", "pitch", "yaw"), w.tolist()))}
+    result = simulate_fmu(
+        str(controller_fmu),
+        fmi_type="ModelExchange",
+        solver="CVode",
+        relative_tolerance=1e-12,
+        start_values=start,
+        stop_time=2.0,
+        output_interval=0.05,
+        output=list(STATE_NAMES) + ["u_p", "u_y"],
+    )
+    f, gw = controller_system(gains, params)
+    got = np.column_stack([result[n] for n in STATE_NAMES])
+    expected = np.array([exact_step(f, gw, float(t))[1] @ w if t > 0 else np.zeros(8) for t in result["time"]])
+    error = float(np.max(np.abs(got - expected)))
+    print(f"max |CVode - exact| of the states: {error:.2e}")
+    assert error < 1e-8, error
+    u = np.array([pi_sfb_output(gains, s, w) for s in expected])
+    np.testing.assert_allclose(np.column_stack((result["u_p"], result["u_y"])), u, rtol=0, atol=1e-7)
