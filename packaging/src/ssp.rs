@@ -440,8 +440,9 @@ pub fn write(path: &Path, variant: Variant, plant: &Fmu<'_>, controller: &Fmu<'_
     Ok(())
 }
 
-/// Write both archives to `dist/` from the FMUs just written there (and their model
-/// descriptions in `modelDescription/`). Returns nothing, with a note, if an FMU is missing.
+/// Write both archives and the loose parameter sets to `dist/` from the FMUs just written there
+/// (and their model descriptions in `modelDescription/`). Returns nothing, with a note, if an
+/// FMU is missing.
 pub fn write_dist() -> Result<Vec<PathBuf>> {
     let mut parts = Vec::new();
     for (_, model) in [PLANT, CONTROLLER] {
@@ -470,8 +471,21 @@ pub fn write_dist() -> Result<Vec<PathBuf>> {
         write(&out, variant, &fmu(0), &fmu(1))?;
         written.push(out);
     }
+    // The same parameter sets as loose files, for hosts that apply a set to their own system
+    // (fmpy's read_ssv, OMSimulator's importSSV-style calls, libcosim, Ecos).
+    let dir = paths::dist().join(PARAMETER_SETS_DIR);
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    for set in parameter_sets(&model_description::parse(&parts[1].0)?)? {
+        let out = dir.join(format!("{}.ssv", set.name));
+        std::fs::write(&out, ssv(&set)).with_context(|| format!("writing {}", out.display()))?;
+        written.push(out);
+    }
     Ok(written)
 }
+
+/// The folder of `dist/` that holds each named controller's parameter set as a loose `.ssv`
+/// (byte-identical to the `resources/<name>.ssv` inside the SSPs).
+pub const PARAMETER_SETS_DIR: &str = "parameter_sets";
 
 #[cfg(test)]
 mod tests {

@@ -140,6 +140,18 @@ def test_parameter_sets_are_the_named_controllers_of_cases_toml(ssp: Path, contr
         assert variable.type == kind and variable.causality in ("parameter", "input"), name
 
 
+def test_the_parameter_sets_are_in_dist_as_loose_files(dist_dir: Path, ssp: Path) -> None:
+    """dist/parameter_sets/<controller>.ssv: one per named controller, byte-identical to the
+    SSP's resource, schema-valid as a file of its own (fmpy's read_ssv validates it)."""
+    folder = dist_dir / "parameter_sets"
+    assert sorted(p.name for p in folder.glob("*.ssv")) == sorted(f"{c}.ssv" for c in EXPERIMENTS.controller_names)
+    with zipfile.ZipFile(ssp) as zf:
+        for controller in EXPERIMENTS.controller_names:
+            loose = folder / f"{controller}.ssv"
+            assert loose.read_bytes() == zf.read(f"resources/{controller}.ssv"), controller
+            assert read_ssv(str(loose)).name == controller
+
+
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_default_experiment_and_master_annotations(dist_dir: Path, variant: str) -> None:
     """The default experiment is that of experiments/cases.toml; its step is in OMSimulator's
