@@ -23,6 +23,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from dask import config as dask_config
 from distributed import LocalCluster
 
 from heli_cosim import dask_run
@@ -47,7 +48,10 @@ def main(argv: Sequence[str] | None = None) -> None:
                         str(args.workers), "--out", str(local)], check=True, stdout=subprocess.DEVNULL)  # fmt: skip
         local_wall, local_cpu = time.monotonic() - t0, cpu_seconds() - c0
         c0 = cpu_seconds()
-        with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+        # The workers run without Dask's statistical profiler (docs/sweep.md recommends the same
+        # for a sweep cluster: it samples every worker thread 100 times a second).
+        with dask_config.set({"distributed.worker.profile.enabled": False}), \
+                LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None) as c:
             t0 = time.monotonic()
             status = dask_run.main(["sweep", "--scheduler", c.scheduler_address, "--binary", str(args.binary),
                                     "--dist", str(args.dist), *sweep, "--out", str(dask)])  # fmt: skip

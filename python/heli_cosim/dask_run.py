@@ -85,6 +85,11 @@ class Shard:
         return f"{self.first}..{self.first + self.count}"
 
 
+#: How long the client waits for a shard before it looks at the cluster again (departed workers,
+#: the progress bar). Each look is two scheduler requests; a shard takes seconds.
+POLL_SECONDS = 0.25
+
+
 def shards(first: int, count: int, size: int) -> list[Shard]:
     """[first, first + count) cut into consecutive shards of ``size`` (the last one shorter)."""
     if count < 1 or size < 1 or first < 0:
@@ -244,7 +249,7 @@ def gather(
     try:
         while pending:
             try:
-                done = set(wait(list(pending), timeout=0.25, return_when="FIRST_COMPLETED").done)
+                done = set(wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED").done)
             except TimeoutError:
                 done = set()
             now = set(client.nthreads())
