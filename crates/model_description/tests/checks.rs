@@ -418,5 +418,12 @@ fn a_model_exchange_element_is_read() {
     assert!(model_description::load(&path).unwrap().model_exchange);
     let path = dir.path().join("heli_controller.xml");
     std::fs::write(&path, description("heli_controller")).unwrap();
+    assert!(model_description::load(&path).unwrap().model_exchange);
+    // Without the element, a Co-Simulation-only description.
+    let text = description("heli_controller");
+    let start = text.find("<ModelExchange").unwrap();
+    let end = start + text[start..].find("/>").unwrap() + 2;
+    let cs_only = format!("{}{}", &text[..start], &text[end..]);
+    std::fs::write(&path, cs_only).unwrap();
     assert!(!model_description::load(&path).unwrap().model_exchange);
 }
