@@ -306,15 +306,15 @@ mod tests {
     /// inputs (angles within +-1 rad, rates +-3 rad/s, states of the size they reach).
     fn random_point(rng: &mut Lcg, mode: i32, saturation: bool, v_max: [f64; 2]) -> Controller {
         let mut c = Controller::new();
-        c.values.integer[table::integer::MODE] = mode;
-        c.values.boolean[boolean::SATURATION] = saturation;
-        c.values.real[real::V_P_MAX] = v_max[0];
-        c.values.real[real::V_Y_MAX] = v_max[1];
+        c.values_mut().integer[table::integer::MODE] = mode;
+        c.values_mut().boolean[boolean::SATURATION] = saturation;
+        c.values_mut().real[real::V_P_MAX] = v_max[0];
+        c.values_mut().real[real::V_Y_MAX] = v_max[1];
         for (k, scale) in INPUTS.iter().zip([1.0, 1.0, 1.0, 1.0, 3.0, 3.0]) {
-            c.values.real[*k] = scale * rng.next();
+            c.values_mut().real[*k] = scale * rng.next();
         }
         for k in STATES {
-            c.values.real[k] = 0.5 * rng.next();
+            c.values_mut().real[k] = 0.5 * rng.next();
         }
         c
     }
@@ -426,7 +426,7 @@ mod tests {
         move |s| {
             let mut c = cell.borrow_mut();
             for (k, v) in STATES.iter().zip(s) {
-                c.values.real[*k] = *v;
+                c.values_mut().real[*k] = *v;
             }
             let p = c.params();
             let d = c.state_derivative(&p);
@@ -470,9 +470,9 @@ mod tests {
     #[test]
     fn with_the_limit_cs_approaches_me_as_h_shrinks() {
         let mut c = Controller::new();
-        c.values.boolean[boolean::SATURATION] = true;
-        c.values.real[real::PITCH_REF] = 1.0;
-        c.values.real[real::YAW_REF] = 1.0;
+        c.values_mut().boolean[boolean::SATURATION] = true;
+        c.values_mut().real[real::PITCH_REF] = 1.0;
+        c.values_mut().real[real::YAW_REF] = 1.0;
         c.update_outputs();
         let t_end: f64 = 2.0;
         // Model Exchange, integrated finely: RK4 with 2e-6 s substeps (a kink crossed by small
@@ -540,7 +540,7 @@ mod tests {
         for k in 0..120 {
             let mode = [controllermode::PI_SFB_PIO, controllermode::LQR][k % 2];
             let mut c = random_point(&mut rng, mode, k % 3 != 0, [14.0, 4.0]);
-            c.values.boolean[boolean::GRAVITY_FF] = k % 5 != 0;
+            c.values_mut().boolean[boolean::GRAVITY_FF] = k % 5 != 0;
             let mut jac = vec![0.0; unknowns.len()];
             for &known in &knowns {
                 c.directional_derivative(&unknowns, &[known], &[1.0], &mut jac)
@@ -548,7 +548,7 @@ mod tests {
                 let h = 1e-6;
                 let at = |delta: f64| {
                     let mut q = c.clone();
-                    q.values.real[known] += delta;
+                    q.values_mut().real[known] += delta;
                     evaluate(&q)
                 };
                 let (plus, minus) = (at(h), at(-h));

@@ -69,12 +69,27 @@ pub struct Controller {
     limited_cache: [StepCache<ControllerParams, LimitedDiscretization>; 3],
     /// The continuous-time matrices of Model Exchange's derivatives (derived like the caches).
     continuous: Option<continuous::ContinuousDynamics>,
+    /// The parameters as last read from the values. Every write from outside goes through
+    /// `values_mut`, which drops it (the model itself writes only outputs and states); so
+    /// between an importer's reading of the outputs and its next step, which write nothing,
+    /// the step reuses the parameters the outputs were computed with.
+    params_cache: Option<ControllerParams>,
 }
 
 impl Controller {
     pub fn params(&self) -> ControllerParams {
         let v = &self.values;
         ControllerParams::from_values(&v.real, &v.integer, &v.boolean)
+    }
+
+    /// [`params`](Self::params), from the cache while no value was written from outside.
+    fn cached_params(&mut self) -> ControllerParams {
+        if let Some(p) = self.params_cache {
+            return p;
+        }
+        let p = self.params();
+        self.params_cache = Some(p);
+        p
     }
 
     fn reference(&self) -> Vector2<f64> {
@@ -176,8 +191,7 @@ impl Controller {
         })
     }
 
-    /// Write `u_p`, `u_y`, `V_p`, `V_y` from the current state and inputs (`update_outputs`, and
-    /// the end of `do_step`, which already has the parameters at hand).
+    /// Write `u_p`, `u_y`, `V_p`, `V_y` from the current state and inputs (`update_outputs`).
     fn write_outputs(&mut self, p: &ControllerParams) {
         let mut u = self.control_output(p);
         let ff = self.feedforward(p);
@@ -225,6 +239,7 @@ impl Model for Controller {
             cache: StepCache::default(),
             limited_cache: Default::default(),
             continuous: None,
+            params_cache: None,
         }
     }
 
@@ -233,6 +248,7 @@ impl Model for Controller {
     }
 
     fn values_mut(&mut self) -> ValuesMut<'_> {
+        self.params_cache = None;
         self.values.view_mut()
     }
 
@@ -305,12 +321,12 @@ impl Model for Controller {
     }
 
     fn update_outputs(&mut self) {
-        let p = self.params();
+        let p = self.cached_params();
         self.write_outputs(&p);
     }
 
     fn update_derivatives(&mut self) {
-        let p = self.params();
+        let p = self.cached_params();
         self.write_derivatives(&p);
     }
 
@@ -325,7 +341,7 @@ impl Model for Controller {
     }
 
     fn do_step(&mut self, _time: f64, step: f64) -> Result<(), ModelError> {
-        let p = self.params();
+        let p = self.cached_params();
         if p.mode == Some(Mode::PiSfbPio) {
             let (s, w) = (self.controller_state(), self.held_inputs());
             let next = match self.limited_axes(&p) {
@@ -354,9 +370,8 @@ impl Model for Controller {
                 self.values.real[*i] = *value;
             }
         }
-        // lqr: no controller dynamics. Either way the outputs follow the new state with the
-        // inputs still held (the importer sets new inputs next, which refreshes them again).
-        self.write_outputs(&p);
+        // lqr: no controller dynamics. The outputs are left to `update_outputs`: the importer
+        // sets new inputs before it reads them, so computing them here would be wasted.
         Ok(())
     }
 
@@ -364,6 +379,7 @@ impl Model for Controller {
         self.cache.clear();
         self.limited_cache.iter_mut().for_each(StepCache::clear);
         self.continuous = None;
+        self.params_cache = None;
     }
 }
 
@@ -388,10 +404,10 @@ mod tests {
                     controllermode_values::LQR,
                 ] {
                     let mut c = Controller::new();
-                    c.values.integer[table::integer::MODE] = mode;
-                    c.values.real[v.index] = x;
-                    c.values.real[real::PITCH] = 0.3;
-                    c.values.real[real::PITCH_REF] = 1.0;
+                    c.values_mut().integer[table::integer::MODE] = mode;
+                    c.values_mut().real[v.index] = x;
+                    c.values_mut().real[real::PITCH] = 0.3;
+                    c.values_mut().real[real::PITCH_REF] = 1.0;
                     let _ = c.validate();
                     c.reset_states();
                     c.update_outputs();
@@ -416,13 +432,13 @@ mod tests {
                     .iter()
                     .any(|prefix| v.name.starts_with(prefix))
         }) {
-            c.values.real[v.index] = 0.0;
+            c.values_mut().real[v.index] = 0.0;
         }
-        c.values.boolean[table::boolean::GRAVITY_FF] = false;
-        c.values.real[real::KP_1] = kp;
-        c.values.real[real::KI_1] = ki;
-        c.values.real[real::B_1] = b;
-        c.values.real[real::PITCH_REF] = r;
+        c.values_mut().boolean[table::boolean::GRAVITY_FF] = false;
+        c.values_mut().real[real::KP_1] = kp;
+        c.values_mut().real[real::KI_1] = ki;
+        c.values_mut().real[real::B_1] = b;
+        c.values_mut().real[real::PITCH_REF] = r;
         c.reset_states();
         c.update_outputs();
         c
@@ -432,17 +448,17 @@ mod tests {
     #[test]
     fn unreached_limits_change_no_bit() {
         let mut free = Controller::new();
-        free.values.real[real::PITCH_REF] = 0.4;
-        free.values.real[real::YAW_REF] = -0.3;
+        free.values_mut().real[real::PITCH_REF] = 0.4;
+        free.values_mut().real[real::YAW_REF] = -0.3;
         // The limits (unused while saturation is off) equal in both, so all reals can compare.
-        free.values.real[real::V_P_MAX] = 1e6;
-        free.values.real[real::V_Y_MAX] = 1e6;
+        free.values_mut().real[real::V_P_MAX] = 1e6;
+        free.values_mut().real[real::V_Y_MAX] = 1e6;
         let mut limited = free.clone();
-        limited.values.boolean[table::boolean::SATURATION] = true;
+        limited.values_mut().boolean[table::boolean::SATURATION] = true;
         for c in [&mut free, &mut limited] {
             c.update_outputs();
             for k in 0..200 {
-                c.values.real[real::PITCH] = 0.001 * k as f64;
+                c.values_mut().real[real::PITCH] = 0.001 * k as f64;
                 c.do_step(k as f64 * 1e-3, 1e-3).unwrap();
             }
         }
@@ -458,9 +474,9 @@ mod tests {
         let (r, kp, ki, b, v_max, t_aw, h) = (2.0, 30.0, 40.0, 0.5, 5.0, 0.2, 0.01);
         for tracking in [true, false] {
             let mut c = pitch_only(r, kp, ki, b);
-            c.values.boolean[table::boolean::SATURATION] = true;
-            c.values.real[real::V_P_MAX] = v_max;
-            c.values.real[real::T_AW] = if tracking { t_aw } else { 0.0 };
+            c.values_mut().boolean[table::boolean::SATURATION] = true;
+            c.values_mut().real[real::V_P_MAX] = v_max;
+            c.values_mut().real[real::T_AW] = if tracking { t_aw } else { 0.0 };
             for k in 0..100 {
                 c.do_step(k as f64 * h, h).unwrap();
                 let t = (k + 1) as f64 * h;
@@ -475,7 +491,9 @@ mod tests {
                     (z - expected).abs() < 1e-12,
                     "t = {t}: z = {z}, expected {expected}"
                 );
-                // Still limited (kp b r + ki z > v_max throughout), the output is the limit.
+                // Still limited (kp b r + ki z > v_max throughout), the output is the limit
+                // (computed when read, as the FMI layer does).
+                c.update_outputs();
                 assert_eq!(c.values.real[real::V_P], v_max);
                 assert_eq!(c.values.real[real::U_P], v_max);
             }
@@ -488,8 +506,8 @@ mod tests {
     fn observer_sees_the_limited_output() {
         let (r, kp, v_max, h) = (1.0, 50.0, 3.0, 1e-3);
         let mut c = pitch_only(r, kp, 0.0, 1.0);
-        c.values.boolean[table::boolean::SATURATION] = true;
-        c.values.real[real::V_P_MAX] = v_max;
+        c.values_mut().boolean[table::boolean::SATURATION] = true;
+        c.values_mut().real[real::V_P_MAX] = v_max;
         let mut free = pitch_only(r, kp, 0.0, 1.0);
         c.do_step(0.0, h).unwrap();
         free.do_step(0.0, h).unwrap();
@@ -516,9 +534,9 @@ mod tests {
             (real::T_AW, -0.1),
         ] {
             let mut c = Controller::new();
-            c.values.real[vr] = value;
+            c.values_mut().real[vr] = value;
             assert!(c.validate().is_ok());
-            c.values.boolean[table::boolean::SATURATION] = true;
+            c.values_mut().boolean[table::boolean::SATURATION] = true;
             assert!(c.validate().is_err());
         }
     }

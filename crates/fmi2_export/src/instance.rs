@@ -538,9 +538,10 @@ impl<M: Model> Instance<M> {
         self.model
             .do_step(time, step)
             .map_err(|reason| Fmi2Error::StepFailed { time, reason })?;
-        // Model::do_step leaves the outputs consistent with the new state (not the derivatives).
-        self.dirty = false;
-        self.derivatives_current = false;
+        // Model::do_step may leave the outputs and the derivatives stale: they are refreshed
+        // when read (an importer usually sets new inputs first, which would make them stale
+        // again anyway).
+        self.dirty = true;
         self.time = end;
         Ok(())
     }

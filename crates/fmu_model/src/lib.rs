@@ -373,10 +373,10 @@ pub trait Model: Clone + Send + 'static {
         ))
     }
 
-    /// Advance the model from `time` to `time + step` with the inputs held constant, and leave
-    /// the outputs consistent with the new state and those inputs (the layer does not call
-    /// `update_outputs` around a step; the derivative variables may be left stale). On error the model must be left exactly as it was (the
-    /// step is atomic).
+    /// Advance the model from `time` to `time + step` with the inputs held constant. The outputs
+    /// and the derivative variables may be left stale: the layer calls `update_outputs` (and
+    /// `update_derivatives`) before they are read. On error the model must be left exactly as
+    /// it was (the step is atomic).
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), ModelError>;
 
     /// Called after the values were replaced wholesale (FMU state restored or deserialized),
