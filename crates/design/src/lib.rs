@@ -12,6 +12,8 @@
 //!   paper's performance claims on the nonlinear plant, evaluated in process on the plant and
 //!   controller models ([`claims`]);
 //! - the analysis of the paper's printed gains ([`paper_check`]);
+//! - the linear model of a plant FMU through its directional derivatives, to tune for another
+//!   plant ([`plant_fmu`]);
 //! - candidates evaluated on many plants, in process or on a Dask cluster ([`evaluation`]);
 //! - storing a design: tuned gains as start values of the controller's model description, a
 //!   parameter set as JSON ([`store`]).
@@ -25,6 +27,7 @@ pub mod hinf;
 pub mod linalg;
 pub mod nelder_mead;
 pub mod paper_check;
+pub mod plant_fmu;
 pub mod robust;
 pub mod state_space;
 pub mod step_response;

@@ -137,6 +137,42 @@ pub fn robust_parameter_set(a: &robust::Assessment) -> String {
     text
 }
 
+/// The robustness tuning for a plant FMU (`--plant PATH --write-set PATH`), as JSON text: the
+/// tuned gains and the controller's nominal parameters that reproduce the FMU's linearisation
+/// (its observer model and its gravity feed-forward), with the linearisation's operating point
+/// and J for reading only.
+pub fn plant_parameter_set(
+    plant: &str,
+    gains: &PiSfbGains,
+    nominal: &heli_models::params::HeliParams,
+    u0: [f64; 2],
+    j: f64,
+) -> String {
+    let mut start = Map::new();
+    for (name, v) in gains.start_values() {
+        start.insert(name.to_string(), number(v));
+    }
+    for (name, v) in heli_models::params::HeliParams::NAMES
+        .iter()
+        .zip(nominal.to_array())
+    {
+        start.insert(name.to_string(), number(v));
+    }
+    let set = json!({
+        "objective": "robustness",
+        "note": format!("written by `cargo xtask design --plant {plant} --write-set PATH`: the paper's robustness tuning on the linearisation of that plant FMU; the nominal parameters K_pp ... g make the controller's observer model and gravity feed-forward equal to the linearisation and its input equilibrium (J_p, J_y, m, l kept at the controller's defaults); the other controller parameters (b, T_aw, limits) stay at the FMU's defaults. controller_start are heli_controller.fmu start values (mode pi_sfb_pio)"),
+        "controller_start": start,
+        "achieved": {
+            "plant_fmu": plant,
+            "input_equilibrium_V": [number(u0[0]), number(u0[1])],
+            "J": number(j),
+        },
+    });
+    let mut text = serde_json::to_string_pretty(&set).unwrap_or_default();
+    text.push('\n');
+    text
+}
+
 /// Writes `text` (a parameter set) to `path`, creating its folder.
 pub fn write_parameter_set(path: &Path, text: &str) -> Result<(), String> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {

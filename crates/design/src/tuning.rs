@@ -72,8 +72,14 @@ const M: usize = 2;
 
 impl TuningProblem {
     pub fn new(p: &HeliParams) -> TuningProblem {
+        TuningProblem::of_model(linear_design_model(p))
+    }
+
+    /// The tuning on any linear model of the helicopter's size, for example the linearisation
+    /// of a plant FMU ([`crate::plant_fmu`]); the observer of the design uses the same model.
+    pub fn of_model(model: LinearModel) -> TuningProblem {
         TuningProblem {
-            model: linear_design_model(p),
+            model,
             pole_bound: POLE_BOUND,
         }
     }

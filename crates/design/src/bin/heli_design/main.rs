@@ -3,6 +3,8 @@
 //! - default: the paper's robustness tuning of the PI-SFB + PIO gains on the linear design
 //!   model, with its report; `--write [PATH]` stores the tuned gains as the controller's
 //!   defaults (its model description); `--check-paper` analyses the paper's printed gains;
+//!   `--plant PATH` tunes on the linearisation of a plant FMU instead (`plant.rs`), and
+//!   `--write-set PATH` then stores the gains with the nominal parameters that reproduce it;
 //! - `--objective claims`: the design that meets the paper's claims on the nonlinear plant
 //!   within the actuator limits (`claims.rs`); `--write-set PATH` stores it as a parameter set;
 //! - `--objective robust`: the design that keeps the bounds on every plant of the +-20 % box
@@ -16,6 +18,7 @@
 mod bench;
 mod claims;
 mod evaluate;
+mod plant;
 mod probe;
 mod robust;
 
@@ -27,7 +30,7 @@ use clap::{CommandFactory, Parser, ValueEnum};
 use heli_design::closed_loop;
 use heli_design::paper_check::{ENTRY_BOUND, analyse_paper_gains};
 use heli_design::step_response::constant_input_response;
-use heli_design::store::write_gains;
+use heli_design::store::{plant_parameter_set, write_gains, write_parameter_set};
 use heli_design::tuning::{
     DEFAULT_RESTARTS, POLE_BOUND, TuningProblem, TuningResult, initial_guess, reference_gains,
     spectral_abscissa_on, tune,
@@ -78,6 +81,11 @@ struct Cli {
     /// PATH (default: modelDescription/heli_controller.xml): the FMU's default gains.
     #[arg(long, value_name = "PATH", num_args = 0..=1, default_missing_value = CONTROLLER_DESCRIPTION)]
     write: Option<PathBuf>,
+    /// Robustness: tune on the linearisation of this plant FMU (through
+    /// fmi2GetDirectionalDerivative at its initial state and input equilibrium) instead of the
+    /// analytic design model of the paper's parameters.
+    #[arg(long, value_name = "FMU", conflicts_with = "write")]
+    plant: Option<PathBuf>,
     /// Robustness: analyse the paper's printed gains (observer unstable for every Lp completion).
     #[arg(long)]
     check_paper: bool,
@@ -86,8 +94,9 @@ struct Cli {
     /// [default: 600]
     #[arg(long, value_name = "N")]
     evaluations: Option<usize>,
-    /// Claims, robust: write the parameter set (JSON) to PATH (the committed claims set is
-    /// experiments/claims_set.json; the robust design is committed as the FMU defaults).
+    /// Claims, robust, robustness with --plant: write the parameter set (JSON) to PATH (the
+    /// committed claims set is experiments/claims_set.json; the robust design is committed as
+    /// the FMU defaults; with --plant: the gains and the controller's nominal parameters).
     #[arg(long, value_name = "PATH")]
     write_set: Option<PathBuf>,
     /// Robust: no search; the parameter set PATH (a `--write-set` file) is what --write writes.
@@ -150,8 +159,11 @@ fn main() -> ExitCode {
     }
     // Options that belong to the other objective are usage errors, like clap's own.
     let misplaced = match cli.objective {
-        Objective::Robustness => (cli.write_set.is_some() || cli.evaluations.is_some())
-            .then_some("--write-set and --evaluations belong to --objective claims or robust"),
+        Objective::Robustness => ((cli.write_set.is_some() && cli.plant.is_none())
+            || cli.evaluations.is_some())
+        .then_some(
+            "--write-set (without --plant) and --evaluations belong to --objective claims or robust",
+        ),
         Objective::Claims => (cli.write.is_some() || cli.check_paper).then_some(
             "--write and --check-paper belong to the robustness objective (the claims set never replaces the XML defaults; use --write-set)",
         ),
@@ -159,6 +171,10 @@ fn main() -> ExitCode {
             .check_paper
             .then_some("--check-paper belongs to the robustness objective"),
     };
+    let misplaced = misplaced.or(
+        (cli.plant.is_some() && cli.objective != Objective::Robustness)
+            .then_some("--plant belongs to the robustness objective"),
+    );
     let robust_only = cli.rounds.is_some()
         || cli.workers.is_some()
         || cli.trade_off.is_some()
@@ -211,10 +227,30 @@ fn run(cli: &Cli) -> Result<()> {
             return Ok(());
         }
     }
-    let problem = TuningProblem::new(&HeliParams::PAPER);
+    let plant = cli.plant.as_deref().map(plant::linearise).transpose()?;
+    if let (Some(path), Some(p)) = (&cli.write_set, &plant)
+        && p.nominal.is_none()
+    {
+        bail!(
+            "--write-set {}: no controller nominal parameters reproduce this plant's linearisation (above), so no parameter set makes the controller FMU act as designed",
+            path.display()
+        );
+    }
+    let problem = match &plant {
+        Some(p) => TuningProblem::of_model(p.model),
+        None => TuningProblem::new(&HeliParams::PAPER),
+    };
     let start = initial_guess(&problem)?;
     let start_eval = problem.evaluate(&start)?;
-    println!("PI-SFB + PIO robustness tuning on the linear design model (paper parameters)");
+    match &cli.plant {
+        Some(path) => println!(
+            "PI-SFB + PIO robustness tuning on the linearisation of {}",
+            path.display()
+        ),
+        None => {
+            println!("PI-SFB + PIO robustness tuning on the linear design model (paper parameters)")
+        }
+    }
     println!(
         "  objective J = ||T_wu||_inf (w at the plant input, u the controller output), poles Re <= {POLE_BOUND}"
     );
@@ -230,11 +266,34 @@ fn run(cli: &Cli) -> Result<()> {
         reference.j, reference.spectral_abscissa
     );
     print_step_metrics(&problem, &result.gains)?;
+    // The +-20 % plants: of the paper's parameters, or of the nominal parameters that
+    // reproduce the plant FMU's linearisation (none when no parameters do).
+    let base = match &plant {
+        Some(p) => p.nominal,
+        None => Some(HeliParams::PAPER),
+    };
     for factor in [0.8, 1.2] {
-        let a = spectral_abscissa_on(&HeliParams::PAPER.scaled(factor), &result.gains)?;
+        let Some(base) = base else { break };
+        let a = spectral_abscissa_on(&base.scaled(factor), &result.gains)?;
         println!(
             "  plant parameters x{factor}: slowest closed-loop pole {a:.4} (stable: {})",
             a < 0.0
+        );
+    }
+    if let (Some(path), Some(p), Some(fmu)) = (&cli.write_set, &plant, &cli.plant)
+        && let Some(nominal) = &p.nominal
+    {
+        let text = plant_parameter_set(
+            &fmu.display().to_string(),
+            &result.gains,
+            nominal,
+            p.u0,
+            result.evaluation.j,
+        );
+        write_parameter_set(path, &text).map_err(|e| anyhow::anyhow!(e))?;
+        println!(
+            "wrote the tuned gains and the controller's nominal parameters as a parameter set to {}",
+            path.display()
         );
     }
     if let Some(path) = &cli.write {
