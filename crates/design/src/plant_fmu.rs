@@ -168,11 +168,14 @@ fn layout(vars: &[ScalarVariable], derivative_indices: &[u32]) -> Result<Layout,
     })
 }
 
+/// Start values by value reference: (Reals, Booleans).
+type StartReferences = (Vec<(u32, f64)>, Vec<(u32, i32)>);
+
 /// Start values by name (Real or Boolean), set before initialization.
 fn start_references(
     vars: &[ScalarVariable],
     start: &[(String, StartValue)],
-) -> Result<(Vec<(u32, f64)>, Vec<(u32, i32)>), String> {
+) -> Result<StartReferences, String> {
     let (mut reals, mut booleans) = (Vec::new(), Vec::new());
     for (name, value) in start {
         let v = vars
@@ -235,11 +238,20 @@ fn get<I: Common>(instance: &mut I, vrs: &[u32]) -> Result<Vec<f64>, String> {
     Ok(v)
 }
 
+/// The operating point and the Jacobians (the fields of [`FmuLinearisation`] so named).
+struct Point {
+    x0: Vec<f64>,
+    u0: [f64; 2],
+    residual: f64,
+    newton_steps: usize,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    d: DMatrix<f64>,
+}
+
 /// The operating point and the Jacobians of an initialized instance.
-fn linearise_instance<I: Common>(
-    instance: &mut I,
-    l: &Layout,
-) -> Result<(Vec<f64>, [f64; 2], f64, usize, [DMatrix<f64>; 4]), String> {
+fn linearise_instance<I: Common>(instance: &mut I, l: &Layout) -> Result<Point, String> {
     let n = l.states.len();
     let state_vrs: Vec<u32> = l.states.iter().map(|(_, vr)| *vr).collect();
     let x0 = get(instance, &state_vrs)?;
@@ -282,7 +294,16 @@ fn linearise_instance<I: Common>(
     let b = jac.view((0, n), (n, 2)).into_owned();
     let c = jac.view((n, 0), (2, n)).into_owned();
     let d = jac.view((n, n), (2, 2)).into_owned();
-    Ok((x0, u, residual, steps, [a, b, c, d]))
+    Ok(Point {
+        x0,
+        u0: u,
+        residual,
+        newton_steps: steps,
+        a,
+        b,
+        c,
+        d,
+    })
 }
 
 fn initialize<I: Common>(
@@ -343,7 +364,7 @@ pub fn linearise_fmu(
         .is_some();
     let name = "heli_design_linearisation";
     let ctx = |e: String| format!("{}: {e}", path.display());
-    let (interface, (x0, u0, residual, newton_steps, [a, b, c, d])) = if me {
+    let (interface, p) = if me {
         let mut inst = import
             .instantiate_me(name, false, false)
             .map_err(|e| ctx(fmi_error("fmi2Instantiate (Model Exchange)", e)))?;
@@ -382,14 +403,14 @@ pub fn linearise_fmu(
         model_name: md.model_name.clone(),
         interface,
         states: l.states.into_iter().map(|(n, _)| n).collect(),
-        x0,
-        u0,
-        residual,
-        newton_steps,
-        a,
-        b,
-        c,
-        d,
+        x0: p.x0,
+        u0: p.u0,
+        residual: p.residual,
+        newton_steps: p.newton_steps,
+        a: p.a,
+        b: p.b,
+        c: p.c,
+        d: p.d,
     })
 }
 

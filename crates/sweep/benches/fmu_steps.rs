@@ -290,6 +290,67 @@ fn per_call(c: &mut Criterion) {
     unsafe { raw.fmi2FreeInstance(component) };
 }
 
+/// One Model Exchange derivative evaluation against one Co-Simulation step of 1 ms, each
+/// through the C ABI as a host calls them (`heli_sweep::call_cost` says what each counts), for
+/// the plant and the controller. After criterion's figures, the ratios of one interleaved run
+/// (the median of 7 rounds of 100,000 calls each) are printed. The CS steps run in blocks of
+/// [`BLOCK`] from t = 0 (the restart between blocks is not timed).
+fn me_derivatives_vs_cs_step(c: &mut Criterion) {
+    use heli_sweep::call_cost::{
+        CsStep, MeEvaluation, Workload, controller_workload, plant_workload,
+    };
+    let paths = fmu_paths();
+    let fmus: [(&str, &std::path::Path, Workload); 2] = [
+        ("plant", &paths.plant, plant_workload()),
+        ("controller", &paths.controller, controller_workload()),
+    ];
+    let mut group = c.benchmark_group("me_derivatives_vs_cs_step");
+    let mut pairs = Vec::new();
+    for (name, path, w) in &fmus {
+        let mut me = MeEvaluation::new(path, w).unwrap();
+        let mut cs = CsStep::new(path, w).unwrap();
+        group.bench_function(format!("{name} ME derivative evaluation"), |b| {
+            b.iter_custom(|n| cpu_time(n, || me.evaluate()))
+        });
+        group.bench_function(format!("{name} CS step 1 ms"), |b| {
+            b.iter_custom(|n| cs_steps(&mut cs, n))
+        });
+        pairs.push((name, me, cs));
+    }
+    group.finish();
+    for (name, mut me, mut cs) in pairs {
+        const CALLS: u64 = 100_000;
+        let mut rounds: Vec<(f64, f64)> = (0..7)
+            .map(|_| {
+                let m = cpu_time(CALLS, || me.evaluate()).as_secs_f64() / CALLS as f64;
+                let s = cs_steps(&mut cs, CALLS).as_secs_f64() / CALLS as f64;
+                (m, s)
+            })
+            .collect();
+        rounds.sort_by(|a, b| (a.0 / a.1).total_cmp(&(b.0 / b.1)));
+        let (m, s) = rounds[rounds.len() / 2];
+        println!(
+            "{name}: ME derivative evaluation {:.1} ns, CS step {:.1} ns, ratio ME/CS = {:.3} (median round of 7 x {CALLS} calls, thread CPU time)",
+            m * 1e9,
+            s * 1e9,
+            m / s
+        );
+    }
+}
+
+/// `n` CS steps in blocks of [`BLOCK`] from t = 0; only the steps are timed.
+fn cs_steps(cs: &mut heli_sweep::call_cost::CsStep, n: u64) -> Duration {
+    let mut total = Duration::ZERO;
+    let mut done = 0;
+    while done < n {
+        cs.restart().unwrap();
+        let block = (n - done).min(BLOCK as u64);
+        total += cpu_time(block, || cs.step());
+        done += block;
+    }
+    total
+}
+
 /// The floor of the model: what a step costs without any FMI layer.
 fn floor(c: &mut Criterion) {
     let p = HeliParams::PAPER;
@@ -344,6 +405,7 @@ criterion_group!(
     controller_steps,
     closed_loops,
     per_call,
+    me_derivatives_vs_cs_step,
     floor
 );
 criterion_main!(benches);

@@ -2,6 +2,7 @@
 //! crate's importer, running the project's one Gauss-Seidel scheme) and a Monte Carlo
 //! robustness sweep over the plant's physical parameters, with its summary and CSV files.
 
+pub mod call_cost;
 pub mod closed_loop;
 pub mod fmus;
 pub mod master;
