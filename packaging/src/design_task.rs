@@ -1,15 +1,18 @@
 //! `cargo xtask design [ARGS]`: runs the design tools' command line (`heli_design`, in
 //! `crates/design`) with ARGS. `--bench` compares with scipy + slycot, so it gets the project's
-//! Python venv (`--python .venv/bin/python`).
+//! Python venv (`--python .venv/bin/python`). `heli_design` links the `fmi` crate (it
+//! linearises plant FMUs, `--plant`), so its build needs libclang (bindgen).
 
 use std::process::Command;
 
 use anyhow::Result;
 
+use crate::system::{self, Need};
 use crate::tasks::run;
 use crate::{paths, python_env};
 
 pub fn design(args: &[String]) -> Result<()> {
+    system::ensure(&[Need::Libclang])?;
     let mut cmd = Command::new(paths::cargo());
     cmd.current_dir(paths::root())
         .args(["run", "--release", "--package", "heli_design", "--"])

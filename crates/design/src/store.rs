@@ -6,7 +6,8 @@
 //!   ships them as its defaults;
 //! - [`write_parameter_set`]: a named parameter set (JSON), such as the committed claims set
 //!   `experiments/claims_set.json` that the cases, the sweep and the tests apply on top of the
-//!   FMU's defaults.
+//!   FMU's defaults; [`plant_parameter_set`] is the robustness tuning for a plant FMU with the
+//!   controller nominal parameters that reproduce its linearisation (`--plant --write-set`).
 //!
 //! Parameter-set file (one object): `objective`, `note`, `controller_start` (FMU start values
 //! by variable name, in the order of the gains), `design` (the design variables) and
