@@ -414,11 +414,23 @@ pub fn linearise_fmu(
     })
 }
 
-/// The index of the single 1 of a unit row (every other entry exactly 0).
-fn unit_row(m: &DMatrix<f64>, row: usize) -> Option<usize> {
+/// Structural zeros and ones are checked to this, relative to the largest entry of A and B
+/// (and at least 1): a foreign FMU's derivatives may carry rounding where the structure has an
+/// exact 0 (`heli_plant.fmu` at rest has exact ones and zeros).
+pub const STRUCTURE_TOL: f64 = 1e-12;
+
+/// The tolerance of a structural 0 or 1 in a model whose A and B are `a` and `b`.
+fn structure_tol(a: f64, b: f64) -> f64 {
+    STRUCTURE_TOL * a.max(b).max(1.0)
+}
+
+/// The index of the single 1 of a unit row (every other entry 0), to `tol`.
+fn unit_row(m: &DMatrix<f64>, row: usize, tol: f64) -> Option<usize> {
     let r = m.row(row);
-    let ones: Vec<usize> = (0..r.len()).filter(|&j| r[j] == 1.0).collect();
-    (ones.len() == 1 && (0..r.len()).all(|j| r[j] == 0.0 || j == ones[0])).then(|| ones[0])
+    let ones: Vec<usize> = (0..r.len())
+        .filter(|&j| (r[j] - 1.0).abs() <= tol)
+        .collect();
+    (ones.len() == 1 && (0..r.len()).all(|j| r[j].abs() <= tol || j == ones[0])).then(|| ones[0])
 }
 
 impl FmuLinearisation {
@@ -433,21 +445,22 @@ impl FmuLinearisation {
                 self.states
             ));
         }
-        if let Some(v) = self.d.iter().find(|v| **v != 0.0) {
+        let tol = structure_tol(self.a.amax(), self.b.amax());
+        if let Some(v) = self.d.iter().find(|v| v.abs() > tol) {
             return Err(format!(
                 "the plant is not strictly proper: D = d[pitch, yaw]/d[V_p, V_y] has the entry {v} (the design assumes D = 0)"
             ));
         }
         let mut order = [0; 4];
         for (axis, name) in OUTPUTS.iter().enumerate() {
-            let position = unit_row(&self.c, axis).ok_or_else(|| {
+            let position = unit_row(&self.c, axis, tol).ok_or_else(|| {
                 format!(
                     "the output {name} is not one of the states (its row of C = d y/dx is {:?}, not a unit row)",
                     self.c.row(axis).iter().collect::<Vec<_>>()
                 )
             })?;
-            let rate = unit_row(&self.a, position)
-                .filter(|_| self.b.row(position).iter().all(|v| *v == 0.0))
+            let rate = unit_row(&self.a, position, tol)
+                .filter(|_| self.b.row(position).iter().all(|v| v.abs() <= tol))
                 .ok_or_else(|| {
                     format!(
                         "the derivative of {name} (state {}) is not a state: its row of A is {:?} and of B {:?}; the design model needs [{name}, {name}_rate] with d({name})/dt = {name}_rate",
@@ -477,8 +490,10 @@ impl FmuLinearisation {
 }
 
 /// The entries of `model` that the design model's structure (`linear_design_model`) fixes and
-/// that differ from it: (name, value). Empty when some nominal parameters reproduce it.
+/// that differ from it by more than [`STRUCTURE_TOL`] (relative): (name, value). Empty when
+/// some nominal parameters reproduce it.
 pub fn structure_deviations(model: &LinearModel) -> Vec<(String, f64)> {
+    let tol = structure_tol(model.a.amax(), model.b.amax());
     let mut out = Vec::new();
     for i in 0..4 {
         for j in 0..4 {
@@ -488,13 +503,13 @@ pub fn structure_deviations(model: &LinearModel) -> Vec<(String, f64)> {
                 _ => Some(0.0),
             };
             if let Some(e) = expected
-                && model.a[(i, j)] != e
+                && (model.a[(i, j)] - e).abs() > tol
             {
                 out.push((format!("A[{},{}]", i + 1, j + 1), model.a[(i, j)]));
             }
         }
         for k in 0..2 {
-            if i < 2 && model.b[(i, k)] != 0.0 {
+            if i < 2 && model.b[(i, k)].abs() > tol {
                 out.push((format!("B[{},{}]", i + 1, k + 1), model.b[(i, k)]));
             }
         }
@@ -589,6 +604,25 @@ mod tests {
             assert_eq!(found, order);
             assert_eq!(got, m);
         }
+    }
+
+    #[test]
+    fn rounding_level_entries_keep_the_structure() {
+        // 1e-16 where the structure has 0 (a foreign FMU's rounding): accepted, and the
+        // nominal parameters reproduce the model to that level.
+        let mut m = linear_design_model(&HeliParams::PAPER);
+        m.a[(3, 0)] = 1e-16;
+        m.b[(0, 1)] = -1e-16;
+        let mut l = linearisation(&m, [0, 1, 2, 3]);
+        l.d[(0, 0)] = 1e-17;
+        assert_eq!(l.design_model().unwrap().0, m);
+        assert!(structure_deviations(&m).is_empty());
+        let (p, _) = nominal_parameters(&m, [0.0; 2], &HeliParams::PAPER).unwrap();
+        let back = linear_design_model(&p);
+        assert!((back.a - m.a).amax() < 1e-15 && (back.b - m.b).amax() < 1e-15);
+        // 1e-9 is structure: refused.
+        m.a[(3, 0)] = 1e-9;
+        assert_eq!(structure_deviations(&m), [("A[4,1]".to_string(), 1e-9)]);
     }
 
     #[test]

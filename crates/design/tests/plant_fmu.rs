@@ -157,8 +157,8 @@ fn it_is_the_fmu_that_is_linearised() {
     assert!(e.contains("A[3,1]"), "{e}");
 }
 
-/// Runs `heli_design ARGS`: (exit code, stderr).
-fn heli_design(args: &[&str]) -> (Option<i32>, String) {
+/// Runs `heli_design ARGS`: (exit code, stderr, stdout).
+fn heli_design_out(args: &[&str]) -> (Option<i32>, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_heli_design"))
         .args(args)
         .output()
@@ -166,7 +166,14 @@ fn heli_design(args: &[&str]) -> (Option<i32>, String) {
     (
         out.status.code(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
     )
+}
+
+/// Runs `heli_design ARGS`: (exit code, stderr).
+fn heli_design(args: &[&str]) -> (Option<i32>, String) {
+    let (code, stderr, _) = heli_design_out(args);
+    (code, stderr)
 }
 
 /// A copy of the plant FMU whose model description is edited by `edit`.
@@ -225,6 +232,38 @@ fn bad_plants_are_refused_with_a_message() {
         );
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
+    // --plant-start reaches the FMU: at pitch 0.3 rad the linearisation has the gravity term
+    // (printed), so no parameter set can be written (refused before any tuning).
+    let plant = dist("heli_plant.fmu");
+    let set = dir.path().join("set.json");
+    let (code, stderr, stdout) = heli_design_out(&[
+        "--plant",
+        plant.to_str().unwrap(),
+        "--plant-start",
+        "pitch_start=0.3",
+        "--write-set",
+        set.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stdout.contains("initial values [0.3, 0, 0, 0]"), "{stdout}");
+    // m g l sin(0.3) / J_Tp of the paper's parameters = 8.698 1/s2.
+    assert!(stdout.contains("A[3,1] = 8.69"), "{stdout}");
+    assert!(
+        stderr.contains("no controller nominal parameters reproduce"),
+        "{stderr}"
+    );
+    assert!(!set.exists());
+    let (code, stderr) = heli_design(&[
+        "--plant",
+        plant.to_str().unwrap(),
+        "--plant-start",
+        "nope=1",
+    ]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr.contains("the FMU has no variable \"nope\""),
+        "{stderr}"
+    );
     // --plant belongs to the robustness objective; --write (the FMU's defaults) does not go
     // with it (the gains belong with their nominal parameters: --write-set).
     let plant = dist("heli_plant.fmu");

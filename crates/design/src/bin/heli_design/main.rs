@@ -86,6 +86,10 @@ struct Cli {
     /// analytic design model of the paper's parameters.
     #[arg(long, value_name = "FMU", conflicts_with = "write")]
     plant: Option<PathBuf>,
+    /// With --plant: a start value set before the FMU's initialization (a Real number, or
+    /// true/false for a Boolean), for example a plant parameter; repeatable.
+    #[arg(long, value_name = "NAME=VALUE", requires = "plant", value_parser = plant::parse_start)]
+    plant_start: Vec<(String, heli_models::cases::StartValue)>,
     /// Robustness: analyse the paper's printed gains (observer unstable for every Lp completion).
     #[arg(long)]
     check_paper: bool,
@@ -227,7 +231,11 @@ fn run(cli: &Cli) -> Result<()> {
             return Ok(());
         }
     }
-    let plant = cli.plant.as_deref().map(plant::linearise).transpose()?;
+    let plant = cli
+        .plant
+        .as_deref()
+        .map(|path| plant::linearise(path, &cli.plant_start))
+        .transpose()?;
     if let (Some(path), Some(p)) = (&cli.write_set, &plant)
         && p.nominal.is_none()
     {

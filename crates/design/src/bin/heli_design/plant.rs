@@ -7,6 +7,7 @@ use std::path::Path;
 
 use anyhow::{Result, anyhow};
 use heli_design::plant_fmu::{FmuLinearisation, linearise_fmu, nominal_parameters};
+use heli_models::cases::StartValue;
 use heli_models::params::HeliParams;
 use heli_models::plant::linear_model::{LinearModel, linear_design_model};
 use nalgebra::DMatrix;
@@ -36,8 +37,40 @@ fn deviation(m: &LinearModel, reference: &LinearModel) -> (f64, bool) {
     (dev, m == reference)
 }
 
-pub fn linearise(path: &Path) -> Result<PlantModel> {
-    let l: FmuLinearisation = linearise_fmu(path, &[]).map_err(|e| anyhow!(e))?;
+/// `NAME=VALUE` of `--plant-start`: a Real, or a Boolean (true/false).
+pub fn parse_start(arg: &str) -> Result<(String, StartValue), String> {
+    let (name, value) = arg
+        .split_once('=')
+        .ok_or_else(|| format!("{arg:?} is not NAME=VALUE"))?;
+    let value = match value.trim() {
+        "true" => StartValue::Boolean(true),
+        "false" => StartValue::Boolean(false),
+        v => StartValue::Real(
+            v.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("{name}: {v:?} is not a finite number or true/false"))?,
+        ),
+    };
+    Ok((name.trim().to_string(), value))
+}
+
+pub fn linearise(path: &Path, start: &[(String, StartValue)]) -> Result<PlantModel> {
+    let l: FmuLinearisation = linearise_fmu(path, start).map_err(|e| anyhow!(e))?;
+    if !start.is_empty() {
+        let set: Vec<String> = start
+            .iter()
+            .map(|(n, v)| match v {
+                StartValue::Real(x) => format!("{n} = {x}"),
+                StartValue::Boolean(b) => format!("{n} = {b}"),
+                StartValue::Item(i) => format!("{n} = {i}"),
+            })
+            .collect();
+        println!(
+            "plant start values (set before initialization): {}",
+            set.join(", ")
+        );
+    }
     println!(
         "plant FMU {} ({}): linearised through fmi2GetDirectionalDerivative ({})",
         path.display(),
