@@ -97,12 +97,12 @@ fn it_is_the_fmu_that_is_linearised() {
     // Other parameters, set through fmi2SetReal before initialization: the linearisation is
     // the analytic model of those, its equilibrium their feed-forward.
     let plant = HeliParams {
-        k_pp: 0.25,
-        k_py: -0.01,
-        k_yp: 0.03,
-        k_yy: 0.09,
-        b_p: 0.6,
-        b_y: 0.4,
+        k_pp: 0.23,
+        k_py: 0.012,
+        k_yp: -0.02,
+        k_yy: 0.085,
+        b_p: 0.65,
+        b_y: 0.35,
         j_p: 0.05,
         j_y: 0.035,
         m: 1.2,

@@ -16,6 +16,7 @@ use std::path::Path;
 use anyhow::{Result, anyhow};
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS, InstanceME, ModelExchange};
 use heli_models::cases::{StartValue, StartValues};
+use heli_models::experiment::{CONTROLLER_OUTPUTS, MEASUREMENTS, PLANT_INPUTS, REFERENCES};
 
 use crate::fmus::Fmu;
 
@@ -36,12 +37,12 @@ pub fn plant_workload() -> Workload {
     let ff = heli_models::params::HeliParams::PAPER.gravity_feedforward(0.0);
     Workload {
         start: StartValues::new(),
-        inputs: vec!["V_p", "V_y", "d_p", "d_y"],
+        inputs: PLANT_INPUTS.to_vec(),
         values: [
             vec![ff[0] + 0.5, ff[1] + 0.5, 0.0, 0.0],
             vec![ff[0] - 0.5, ff[1] - 0.5, 0.0, 0.0],
         ],
-        outputs: heli_models::experiment::MEASUREMENTS.to_vec(),
+        outputs: MEASUREMENTS.to_vec(),
     }
 }
 
@@ -55,19 +56,12 @@ pub fn controller_workload() -> Workload {
         ]
         .into_iter()
         .collect(),
-        inputs: vec![
-            "pitch",
-            "yaw",
-            "pitch_rate",
-            "yaw_rate",
-            "pitch_ref",
-            "yaw_ref",
-        ],
+        inputs: MEASUREMENTS.iter().chain(&REFERENCES).copied().collect(),
         values: [
             vec![0.5, 0.5, 0.1, 0.1, 1.0, 1.0],
             vec![0.6, 0.4, -0.1, 0.1, 1.0, 1.0],
         ],
-        outputs: vec!["V_p", "V_y", "u_p", "u_y"],
+        outputs: CONTROLLER_OUTPUTS.to_vec(),
     }
 }
 
