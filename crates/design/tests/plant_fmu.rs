@@ -276,3 +276,56 @@ fn bad_plants_are_refused_with_a_message() {
         assert_eq!(code, Some(2), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn the_parameter_set_makes_the_controller_model_the_plant_fmu() {
+    // The whole command on a plant with other torque constants and damping (one fminsearch
+    // run, about 2 s): the written set holds the 24 gains and the eleven nominal parameters,
+    // whose linear design model and feed-forward are the analytic ones of that plant (J_p,
+    // J_y, m, l equal the paper's, so the nominal parameters are the plant's own).
+    let plant = HeliParams {
+        k_pp: 0.21,
+        k_py: 0.005,
+        k_yp: 0.025,
+        k_yy: 0.08,
+        b_p: 0.7,
+        b_y: 0.3,
+        ..HeliParams::PAPER
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let set = dir.path().join("set.json");
+    let fmu = dist("heli_plant.fmu");
+    let mut args = vec![
+        "--plant".to_string(),
+        fmu.to_str().unwrap().to_string(),
+        "--restarts".into(),
+        "0".into(),
+        "--write-set".into(),
+        set.to_str().unwrap().to_string(),
+    ];
+    for (name, v) in HeliParams::NAMES.iter().zip(plant.to_array()) {
+        args.push("--plant-start".into());
+        args.push(format!("{name}={v}"));
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (code, stderr) = heli_design(&args);
+    assert_eq!(code, Some(0), "{stderr}");
+    let values: std::collections::BTreeMap<String, f64> =
+        heli_design::store::read_parameter_set(&set)
+            .unwrap()
+            .into_iter()
+            .collect();
+    assert_eq!(values.len(), 24 + 11);
+    assert!(heli_models::controller::PiSfbGains::from_named(&values).is_some());
+    let nominal = HeliParams::from_array(HeliParams::NAMES.map(|n| values[n]));
+    for (x, y) in nominal.to_array().iter().zip(plant.to_array()) {
+        assert!((x - y).abs() <= 1e-12 * y.abs(), "{x} vs {y}");
+    }
+    let analytic = linear_design_model(&plant);
+    assert!(max_deviation(&linear_design_model(&nominal), &analytic) < 1e-12);
+    let (ff, nff) = (
+        plant.gravity_feedforward(0.0),
+        nominal.gravity_feedforward(0.0),
+    );
+    assert!((ff[0] - nff[0]).abs() < 1e-9 && (ff[1] - nff[1]).abs() < 1e-9);
+}
