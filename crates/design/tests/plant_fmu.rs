@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use heli_design::nelder_mead::{self, Options};
-use heli_design::plant_fmu::{linearise_fmu, nominal_parameters, structure_deviations};
+use heli_design::plant_fmu::{Interface, linearise_fmu, nominal_parameters, structure_deviations};
 use heli_design::tuning::{TuningProblem, initial_guess};
 use heli_models::cases::StartValue;
 use heli_models::params::HeliParams;
@@ -201,6 +201,22 @@ fn forged_plant(dir: &Path, edit: impl Fn(&str) -> String) -> PathBuf {
     }
     out.finish().unwrap();
     path
+}
+
+#[test]
+fn a_co_simulation_only_plant_is_linearised_through_co_simulation() {
+    // The plant's description without <ModelExchange>: the same linearisation through a
+    // Co-Simulation instance.
+    let dir = tempfile::tempdir().unwrap();
+    let cs_only = forged_plant(dir.path(), |xml| {
+        let start = xml.find("<ModelExchange").unwrap();
+        let end = start + xml[start..].find("/>").unwrap() + 2;
+        format!("{}{}", &xml[..start], &xml[end..])
+    });
+    let l = linearise_fmu(&cs_only, &[]).unwrap();
+    assert_eq!(l.interface, Interface::CoSimulation);
+    let (model, _) = l.design_model().unwrap();
+    assert!(max_deviation(&model, &linear_design_model(&HeliParams::PAPER)) < 1e-9);
 }
 
 #[test]
