@@ -1,5 +1,6 @@
 //! Benchmarks of the FMUs through the C ABI (the `fmi` crate's importer, as the master calls
-//! them), of whole closed loops in the Rust master, and of the model's floor (the bare
+//! them), of whole closed loops in the Rust master, of one Model Exchange derivative evaluation
+//! against one Co-Simulation step (`heli_sweep::call_cost`), and of the model's floor (the bare
 //! right-hand side, one RK4 step, the controller's exact step) for comparison.
 //!
 //! Each FMU-level measurement runs blocks of one 10 s run (10,000 steps of 1 ms) from a freshly
