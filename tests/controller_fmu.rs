@@ -16,6 +16,8 @@ use fmi::traits::{FmiImport, FmiStatus};
 use nalgebra::{Matrix2, Matrix4, SMatrix};
 
 use common::{Initialize, import, instantiate, messages, vr};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 const FMU: &str = "heli_controller";
 const INPUTS: [&str; 6] = [
@@ -108,19 +110,6 @@ fn set_vector(fmu: &mut InstanceCS, import: &Fmi2Import, name: &str, xs: &[f64])
     }
 }
 
-/// A deterministic sequence in [-1, 1) (no dependency on a random-number crate).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-}
-
 #[test]
 fn defaults_load_and_initialize_without_warnings() {
     let import = import(FMU);
@@ -171,10 +160,10 @@ fn lqr_closed_form(selection: &str) {
     fmu.enter_init(0.0, None).unwrap();
     fmu.set_integer(&[vr(&import, selection)], &[2]).unwrap();
     fmu.exit_init().unwrap();
-    let mut rng = Lcg(42);
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
     let mut t = 0.0;
     for _ in 0..50 {
-        let w: [f64; 6] = std::array::from_fn(|_| rng.next());
+        let w: [f64; 6] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
         fmu.set_real(&vrs(&import, INPUTS), &w).unwrap();
         let error = [w[2] - w[0], w[3] - w[1], w[4], w[5]];
         let ff = gravity_feedforward(w[2]);

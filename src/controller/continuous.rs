@@ -284,37 +284,32 @@ mod tests {
 
     use fmu_model::Model;
     use nalgebra::Vector4;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     use super::*;
     use crate::generated::heli_controller::{self as table, boolean, controllermode};
     use crate::ode;
     use crate::plant::linear_model::linear_design_model;
 
-    /// A small deterministic generator (no test dependency): uniform in [-1, 1).
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
-    }
-
     /// The default controller with `saturation`, the limits `v_max` and random states and
     /// inputs (angles within +-1 rad, rates +-3 rad/s, states of the size they reach).
-    fn random_point(rng: &mut Lcg, mode: i32, saturation: bool, v_max: [f64; 2]) -> Controller {
+    fn random_point(
+        rng: &mut ChaCha8Rng,
+        mode: i32,
+        saturation: bool,
+        v_max: [f64; 2],
+    ) -> Controller {
         let mut c = Controller::new();
         c.values_mut().integer[table::integer::MODE] = mode;
         c.values_mut().boolean[boolean::SATURATION] = saturation;
         c.values_mut().real[real::V_P_MAX] = v_max[0];
         c.values_mut().real[real::V_Y_MAX] = v_max[1];
         for (k, scale) in INPUTS.iter().zip([1.0, 1.0, 1.0, 1.0, 3.0, 3.0]) {
-            c.values_mut().real[*k] = scale * rng.next();
+            c.values_mut().real[*k] = scale * rng.random_range(-1.0..1.0);
         }
         for k in STATES {
-            c.values_mut().real[k] = 0.5 * rng.next();
+            c.values_mut().real[k] = 0.5 * rng.random_range(-1.0..1.0);
         }
         c
     }
@@ -367,7 +362,7 @@ mod tests {
 
     #[test]
     fn derivatives_are_the_documented_equations() {
-        let mut rng = Lcg(11);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
         let mut limited_points = 0;
         for k in 0..400 {
             let saturation = k % 2 == 1;
@@ -445,7 +440,7 @@ mod tests {
     /// rounding of the substeps. A wrong term in either would show at 1e-3 or more.)
     #[test]
     fn the_cs_step_integrates_the_me_derivative_function() {
-        let mut rng = Lcg(5);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
         let substep = 1e-5;
         for _ in 0..20 {
             let c = random_point(&mut rng, controllermode::PI_SFB_PIO, false, [24.0, 15.0]);
@@ -524,7 +519,7 @@ mod tests {
     /// feed-forward on and off.
     #[test]
     fn directional_derivatives_match_central_differences() {
-        let mut rng = Lcg(23);
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
         let unknowns: Vec<usize> = [real::U_P, real::U_Y, real::V_P, real::V_Y]
             .into_iter()
             .chain(STATES)
@@ -569,7 +564,7 @@ mod tests {
                 }
             }
             // A seed combines the columns linearly.
-            let seed: Vec<f64> = knowns.iter().map(|_| rng.next()).collect();
+            let seed: Vec<f64> = knowns.iter().map(|_| rng.random_range(-1.0..1.0)).collect();
             let mut combined = vec![0.0; unknowns.len()];
             c.directional_derivative(&unknowns, &knowns, &seed, &mut combined)
                 .unwrap();

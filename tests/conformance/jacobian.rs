@@ -18,18 +18,8 @@ use std::collections::BTreeSet;
 use super::checks::Failures;
 use super::description::{Causality, Kind, Variable};
 use super::fmu::{self, Fmu, Instance, MODEL_EXCHANGE, OK, WARNING};
-
-/// A deterministic generator, uniform in [-1, 1).
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-}
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 /// What one unknown or known is, by its index (from 1) in the description.
 struct Structure<'a> {
@@ -96,7 +86,7 @@ fn parameter_combinations(fmu: &Fmu) -> Vec<Vec<(&Variable, i32)>> {
 fn instance<'a>(
     fmu: &'a Fmu,
     parameters: &[(&Variable, i32)],
-    perturb: Option<&mut Lcg>,
+    perturb: Option<&mut ChaCha8Rng>,
 ) -> Instance<'a> {
     let inst = fmu
         .try_instance_of("jacobian", false, MODEL_EXCHANGE)
@@ -109,8 +99,9 @@ fn instance<'a>(
             .filter(|v| v.causality == Causality::Parameter && v.kind == Kind::Real)
         {
             let x = v.real_start();
-            let moved =
-                (x * (1.0 + 0.1 * rng.next()) + 0.01 * rng.next()).max(v.min.unwrap_or(f64::MIN));
+            let moved = (x * (1.0 + 0.1 * rng.random_range(-1.0..1.0))
+                + 0.01 * rng.random_range(-1.0..1.0))
+            .max(v.min.unwrap_or(f64::MIN));
             assert_eq!(
                 inst.set_real(&[v.vr], &[moved]),
                 OK,
@@ -197,7 +188,7 @@ fn directional_derivatives_match_central_differences_and_the_declared_structure(
         let st = structure(fmu);
         let n_known = st.inputs.len() + st.states.len();
         let mut observed: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); st.unknowns.len()];
-        let mut rng = Lcg(7);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
         for (parameters, perturbed) in parameter_combinations(fmu)
             .into_iter()
             .flat_map(|p| [(p.clone(), false), (p, true)])
@@ -212,7 +203,7 @@ fn directional_derivatives_match_central_differences_and_the_declared_structure(
             let inst = instance(fmu, &parameters, perturbed.then_some(&mut rng));
             for _ in 0..40 {
                 let point: Vec<f64> = (0..n_known)
-                    .map(|j| if j < st.inputs.len() { 20.0 } else { 2.0 } * rng.next())
+                    .map(|j| if j < st.inputs.len() { 20.0 } else { 2.0 } * rng.random_range(-1.0..1.0))
                     .collect();
                 set_point(&inst, &st, &point);
                 for j in 0..n_known {
