@@ -386,15 +386,13 @@ impl LoopUnits for InProcess {
 
     fn set_controller_inputs(&mut self, y: &[f64; 4], r: [f64; 2]) -> Result<(), ModelError> {
         use ctrl::real;
-        let values = self.controller.values_mut().real;
-        for (index, value) in [real::PITCH, real::YAW, real::PITCH_RATE, real::YAW_RATE]
+        let inputs = [real::PITCH, real::YAW, real::PITCH_RATE, real::YAW_RATE]
             .into_iter()
-            .zip(y)
-        {
-            values[index] = *value;
+            .zip(*y)
+            .chain([(real::PITCH_REF, r[0]), (real::YAW_REF, r[1])]);
+        for (index, value) in inputs {
+            self.controller.write_input_or_state(index, value);
         }
-        values[real::PITCH_REF] = r[0];
-        values[real::YAW_REF] = r[1];
         Ok(())
     }
 
@@ -407,11 +405,14 @@ impl LoopUnits for InProcess {
 
     fn set_plant_inputs(&mut self, v: [f64; 2], d: [f64; 2]) -> Result<(), ModelError> {
         use plant_table::real;
-        let r = self.plant.values_mut().real;
-        r[real::V_P] = v[0];
-        r[real::V_Y] = v[1];
-        r[real::D_P] = d[0];
-        r[real::D_Y] = d[1];
+        for (index, value) in [
+            (real::V_P, v[0]),
+            (real::V_Y, v[1]),
+            (real::D_P, d[0]),
+            (real::D_Y, d[1]),
+        ] {
+            self.plant.write_input_or_state(index, value);
+        }
         Ok(())
     }
 

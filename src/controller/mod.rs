@@ -70,9 +70,9 @@ pub struct Controller {
     /// The continuous-time matrices of Model Exchange's derivatives (derived like the caches).
     continuous: Option<continuous::ContinuousDynamics>,
     /// The parameters as last read from the values. Every write from outside goes through
-    /// `values_mut`, which drops it (the model itself writes only outputs and states); so
-    /// between an importer's reading of the outputs and its next step, which write nothing,
-    /// the step reuses the parameters the outputs were computed with.
+    /// `values_mut`, which drops it, or through `write_input_or_state`, which cannot change a
+    /// parameter (the model itself writes only outputs and states); so after initialization a
+    /// simulation reads its parameters once.
     params_cache: Option<ControllerParams>,
 }
 
@@ -250,6 +250,11 @@ impl Model for Controller {
     fn values_mut(&mut self) -> ValuesMut<'_> {
         self.params_cache = None;
         self.values.view_mut()
+    }
+
+    /// Inputs and states are not parameters: the cached parameters stay.
+    fn write_input_or_state(&mut self, index: usize, value: f64) {
+        self.values.real[index] = value;
     }
 
     /// Nominal parameters must make a valid plant model; unstable observer or closed-loop
@@ -524,6 +529,28 @@ mod tests {
         );
         let got_free = free.values.real[real::PITCH_RATE_HAT];
         assert!((got_free - rate(kp * r)).abs() < 1e-12, "{got_free}");
+    }
+
+    /// The parameter cache: a parameter written through `values_mut` after the outputs were
+    /// computed takes effect at the next computation; an input written through
+    /// `write_input_or_state` too; both against the law written out here.
+    #[test]
+    fn written_parameters_and_inputs_take_effect() {
+        let (kp, r) = (30.0, 0.5);
+        let mut c = pitch_only(r, kp, 0.0, 1.0);
+        assert_eq!(c.values.real[real::U_P], kp * r);
+        c.values_mut().real[real::KP_1] = 2.0 * kp;
+        c.update_outputs();
+        assert_eq!(c.values.real[real::U_P], 2.0 * kp * r);
+        c.write_input_or_state(real::PITCH_REF, 2.0 * r);
+        c.update_outputs();
+        assert_eq!(c.values.real[real::U_P], 4.0 * kp * r);
+        c.do_step(0.0, 1e-3).unwrap();
+        c.values_mut().real[real::KP_1] = kp;
+        c.update_outputs();
+        let z = c.values.real[real::Z_PITCH];
+        assert!(z > 0.0);
+        assert_eq!(c.values.real[real::U_P], kp * 2.0 * r);
     }
 
     #[test]

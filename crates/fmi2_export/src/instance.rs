@@ -376,7 +376,11 @@ impl<M: Model> Instance<M> {
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Fmi2Error> {
         self.set_values(vrs, values, &[VarKind::Real], check_real, |m, v, x| {
-            m.values_mut().real[v.index] = x
+            if v.causality == Causality::Input {
+                m.write_input_or_state(v.index, x);
+            } else {
+                m.values_mut().real[v.index] = x;
+            }
         })
     }
 

@@ -92,9 +92,8 @@ impl<M: Model> Instance<M> {
                 });
             }
         }
-        let real = self.model.values_mut().real;
         for (s, &value) in states.iter().zip(x) {
-            real[s.state] = value;
+            self.model.write_input_or_state(s.state, value);
         }
         self.dirty = true;
         Ok(())

@@ -328,6 +328,14 @@ pub trait Model: Clone + Send + 'static {
     fn values(&self) -> ValuesRef<'_>;
     fn values_mut(&mut self) -> ValuesMut<'_>;
 
+    /// Write the Real at storage `index`, which is an input or a continuous state (never a
+    /// parameter): the path of `fmi2SetReal` of an input and of `fmi2SetContinuousStates`.
+    /// A model that caches what it derives from its parameters keeps the cache here, where a
+    /// write through `values_mut` must drop it.
+    fn write_input_or_state(&mut self, index: usize, value: f64) {
+        self.values_mut().real[index] = value;
+    }
+
     /// Called by `fmi2ExitInitializationMode`: validate the parameters, naming the offending
     /// one in the error. Warnings are logged, not fatal.
     fn validate(&self) -> Result<Vec<Diagnostic>, ModelError>;
