@@ -82,7 +82,7 @@ impl Controller {
         ControllerParams::from_values(&v.real, &v.integer, &v.boolean)
     }
 
-    /// [`params`](Self::params), from the cache while no value was written from outside.
+    /// [`params`](Self::params), from the cache while no parameter was written (`values_mut`).
     fn cached_params(&mut self) -> ControllerParams {
         if let Some(p) = self.params_cache {
             return p;
