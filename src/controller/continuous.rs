@@ -31,7 +31,8 @@ use fmu_model::ModelError;
 /// (F_S, G_S) of each element of [`LIMITED_SELECTIONS`].
 #[derive(Debug, Clone)]
 pub(super) struct ContinuousDynamics {
-    params: ControllerParams,
+    /// The `params_generation` of the controller they were built for.
+    generation: u64,
     unlimited: (StateMatrix, InputMatrix),
     limited: [Option<(StateMatrix, LimitedInputMatrix)>; 3],
 }
@@ -62,11 +63,17 @@ struct Jacobian {
 }
 
 impl Controller {
-    /// The continuous-time matrices of `p`, rebuilt when the parameters changed.
+    /// The continuous-time matrices of the current parameters `p` (from `cached_params`),
+    /// rebuilt when a parameter may have changed.
     fn continuous_dynamics(&mut self, p: &ControllerParams) -> &mut ContinuousDynamics {
-        if self.continuous.as_ref().is_none_or(|c| c.params != *p) {
+        let generation = self.params_generation;
+        if self
+            .continuous
+            .as_ref()
+            .is_none_or(|c| c.generation != generation)
+        {
             self.continuous = Some(ContinuousDynamics {
-                params: *p,
+                generation,
                 unlimited: state_space::controller_dynamics(&p.gains, &p.b, &p.nominal),
                 limited: [None; 3],
             });
@@ -421,9 +428,9 @@ mod tests {
         move |s| {
             let mut c = cell.borrow_mut();
             for (k, v) in STATES.iter().zip(s) {
-                c.values_mut().real[*k] = *v;
+                c.write_input_or_state(*k, *v);
             }
-            let p = c.params();
+            let p = c.cached_params();
             let d = c.state_derivative(&p);
             std::array::from_fn(|i| d[i])
         }

@@ -61,12 +61,12 @@ const LIMITED_SELECTIONS: [[bool; 2]; 3] = [[true, false], [false, true], [true,
 #[derive(Debug, Clone)]
 pub struct Controller {
     values: ControllerValues,
-    /// Exact discretizations by step size and parameters. Derived from the values only (never
-    /// part of an FMU state), rebuilt when either changes (parameters are fixed after
-    /// initialization, but a restored FMU state or a reset may bring others).
-    cache: StepCache<ControllerParams, Discretization>,
+    /// Exact discretizations by step size and parameter generation. Derived from the values
+    /// only (never part of an FMU state), rebuilt when either changes (parameters are fixed
+    /// after initialization, but a restored FMU state or a reset may bring others).
+    cache: StepCache<u64, Discretization>,
     /// Like `cache`, one per element of [`LIMITED_SELECTIONS`].
-    limited_cache: [StepCache<ControllerParams, LimitedDiscretization>; 3],
+    limited_cache: [StepCache<u64, LimitedDiscretization>; 3],
     /// The continuous-time matrices of Model Exchange's derivatives (derived like the caches).
     continuous: Option<continuous::ContinuousDynamics>,
     /// The parameters as last read from the values. Every write from outside goes through
@@ -74,6 +74,10 @@ pub struct Controller {
     /// parameter (the model itself writes only outputs and states); so after initialization a
     /// simulation reads its parameters once.
     params_cache: Option<ControllerParams>,
+    /// Counts the writes that may have changed a parameter (`values_mut`, a restored state):
+    /// the key of the caches above, so that a lookup compares one number, not the whole
+    /// parameter set.
+    params_generation: u64,
 }
 
 impl Controller {
@@ -82,7 +86,14 @@ impl Controller {
         ControllerParams::from_values(&v.real, &v.integer, &v.boolean)
     }
 
+    /// Drop the cached parameters and start a new generation of the derived caches.
+    fn parameters_may_change(&mut self) {
+        self.params_cache = None;
+        self.params_generation = self.params_generation.wrapping_add(1);
+    }
+
     /// [`params`](Self::params), from the cache while no parameter was written (`values_mut`).
+    /// The caches keyed by `params_generation` hold only what was derived from these.
     fn cached_params(&mut self) -> ControllerParams {
         if let Some(p) = self.params_cache {
             return p;
@@ -160,7 +171,8 @@ impl Controller {
         (limited[0] || limited[1]).then(|| (limited, p.limit.clamp(v) - ff))
     }
 
-    /// The exact limited step for `step`, the selection `limited` and the current parameters.
+    /// The exact limited step for `step`, the selection `limited` and the current parameters
+    /// `p` (those of `params_generation`: from `cached_params`).
     fn limited_discretization(
         &mut self,
         p: &ControllerParams,
@@ -171,7 +183,7 @@ impl Controller {
             .iter()
             .position(|s| *s == limited)
             .ok_or("internal: no axis is limited")?;
-        self.limited_cache[slot].get_or_try_insert(step, p, || {
+        self.limited_cache[slot].get_or_try_insert(step, &self.params_generation, || {
             let tracking = p.limit.tracking_gains(&p.gains.ki);
             let (f, g) =
                 state_space::limited_dynamics(&p.gains, &p.b, &p.nominal, limited, &tracking);
@@ -179,16 +191,18 @@ impl Controller {
         })
     }
 
-    /// The exact step for `step` with the current parameters, from the cache if it matches.
+    /// The exact step for `step` with the current parameters `p` (those of `params_generation`:
+    /// from `cached_params`), from the cache if it matches.
     fn discretization(
         &mut self,
         p: &ControllerParams,
         step: f64,
     ) -> Result<&Discretization, String> {
-        self.cache.get_or_try_insert(step, p, || {
-            let (f, g) = state_space::controller_dynamics(&p.gains, &p.b, &p.nominal);
-            Discretization::new(&f, &g, step)
-        })
+        self.cache
+            .get_or_try_insert(step, &self.params_generation, || {
+                let (f, g) = state_space::controller_dynamics(&p.gains, &p.b, &p.nominal);
+                Discretization::new(&f, &g, step)
+            })
     }
 
     /// Write `u_p`, `u_y`, `V_p`, `V_y` from the current state and inputs (`update_outputs`).
@@ -240,6 +254,7 @@ impl Model for Controller {
             limited_cache: Default::default(),
             continuous: None,
             params_cache: None,
+            params_generation: 0,
         }
     }
 
@@ -248,7 +263,7 @@ impl Model for Controller {
     }
 
     fn values_mut(&mut self) -> ValuesMut<'_> {
-        self.params_cache = None;
+        self.parameters_may_change();
         self.values.view_mut()
     }
 
@@ -384,7 +399,7 @@ impl Model for Controller {
         self.cache.clear();
         self.limited_cache.iter_mut().for_each(StepCache::clear);
         self.continuous = None;
-        self.params_cache = None;
+        self.parameters_may_change();
     }
 }
 
