@@ -265,8 +265,12 @@ impl Controller {
     }
 }
 
-/// (F_S, G_S) of the selection `limited` for `p`.
-fn limited_matrices(p: &ControllerParams, limited: [bool; 2]) -> (StateMatrix, LimitedInputMatrix) {
+/// (F_S, G_S) of the selection `limited` for `p`, with the back-calculation gains of its
+/// anti-windup: the equations of a limited step in both interfaces.
+pub(super) fn limited_matrices(
+    p: &ControllerParams,
+    limited: [bool; 2],
+) -> (StateMatrix, LimitedInputMatrix) {
     let tracking = p.limit.tracking_gains(&p.gains.ki);
     state_space::limited_dynamics(&p.gains, &p.b, &p.nominal, limited, &tracking)
 }
@@ -600,14 +604,38 @@ mod tests {
         );
     }
 
-    /// Without the limit, the Jacobian of s' is (F, G) exactly.
+    /// Without the limit, s' is linear in [w; s], so each column of its Jacobian is the
+    /// documented equations' s' at that unit vector minus s' at zero (both written out in
+    /// `documented_derivative`, not through F and G).
     #[test]
-    fn unlimited_jacobian_is_f_and_g() {
-        let c = Controller::new();
+    fn unlimited_jacobian_is_the_documented_linear_map() {
+        let mut c = Controller::new();
+        c.values_mut().boolean[boolean::GRAVITY_FF] = false;
         let p = c.params();
         let jac = c.jacobian(&p);
-        let (f, g) = state_space::controller_dynamics(&p.gains, &p.b, &p.nominal);
-        assert_eq!(jac.ds.fixed_columns::<N_STATES>(6).into_owned(), f);
-        assert_eq!(jac.ds.fixed_columns::<N_INPUTS>(0).into_owned(), g);
+        let knowns: Vec<usize> = INPUTS.into_iter().chain(STATES).collect();
+        let at = |unit: Option<usize>| {
+            let mut q = c.clone();
+            for &k in &knowns {
+                q.values_mut().real[k] = 0.0;
+            }
+            if let Some(k) = unit {
+                q.values_mut().real[k] = 1.0;
+            }
+            documented_derivative(&q)
+        };
+        let zero = at(None);
+        for (j, &known) in knowns.iter().enumerate() {
+            let column = at(Some(known)) - zero;
+            for i in 0..N_STATES {
+                let scale = column[i].abs().max(1.0);
+                assert!(
+                    (jac.ds[(i, j)] - column[i]).abs() < 1e-12 * scale,
+                    "d s'[{i}] / d #{known}: {} vs {}",
+                    jac.ds[(i, j)],
+                    column[i]
+                );
+            }
+        }
     }
 }

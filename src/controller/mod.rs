@@ -184,9 +184,7 @@ impl Controller {
             .position(|s| *s == limited)
             .ok_or("internal: no axis is limited")?;
         self.limited_cache[slot].get_or_try_insert(step, &self.params_generation, || {
-            let tracking = p.limit.tracking_gains(&p.gains.ki);
-            let (f, g) =
-                state_space::limited_dynamics(&p.gains, &p.b, &p.nominal, limited, &tracking);
+            let (f, g) = continuous::limited_matrices(p, limited);
             LimitedDiscretization::new_limited(&f, &g, step)
         })
     }
