@@ -63,7 +63,7 @@ struct Jacobian {
 }
 
 impl Controller {
-    /// The continuous-time matrices of the current parameters `p` (from `cached_params`),
+    /// The continuous-time matrices of the current parameters `p` (from `with_params`),
     /// rebuilt when a parameter may have changed.
     fn continuous_dynamics(&mut self, p: &ControllerParams) -> &mut ContinuousDynamics {
         let generation = self.params_generation;
@@ -434,8 +434,7 @@ mod tests {
             for (k, v) in STATES.iter().zip(s) {
                 c.write_input_or_state(*k, *v);
             }
-            let p = c.cached_params();
-            let d = c.state_derivative(&p);
+            let d = c.with_params(|c, p| c.state_derivative(p));
             std::array::from_fn(|i| d[i])
         }
     }

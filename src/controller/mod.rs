@@ -72,8 +72,9 @@ pub struct Controller {
     /// The parameters as last read from the values. Every write from outside goes through
     /// `values_mut`, which drops it, or through `write_input_or_state`, which cannot change a
     /// parameter (the model itself writes only outputs and states); so after initialization a
-    /// simulation reads its parameters once.
-    params_cache: Option<ControllerParams>,
+    /// simulation reads its parameters once. Boxed so that lending them to a step moves a
+    /// pointer, not the ~400 bytes of the parameters (see `with_params`).
+    params_cache: Option<Box<ControllerParams>>,
     /// Counts the writes that may have changed a parameter (`values_mut`, a restored state):
     /// the key of the caches above, so that a lookup compares one number, not the whole
     /// parameter set.
@@ -92,15 +93,20 @@ impl Controller {
         self.params_generation = self.params_generation.wrapping_add(1);
     }
 
-    /// [`params`](Self::params), from the cache while no parameter was written (`values_mut`).
-    /// The caches keyed by `params_generation` hold only what was derived from these.
-    fn cached_params(&mut self) -> ControllerParams {
-        if let Some(p) = self.params_cache {
-            return p;
+    /// Runs `f` with [`params`](Self::params), from the cache while no parameter was written
+    /// (`values_mut`). The caches keyed by `params_generation` hold only what was derived from
+    /// these. The cache is put back unless `f` wrote a parameter.
+    fn with_params<R>(&mut self, f: impl FnOnce(&mut Self, &ControllerParams) -> R) -> R {
+        let p = match self.params_cache.take() {
+            Some(p) => p,
+            None => Box::new(self.params()),
+        };
+        let generation = self.params_generation;
+        let result = f(self, &p);
+        if self.params_generation == generation {
+            self.params_cache = Some(p);
         }
-        let p = self.params();
-        self.params_cache = Some(p);
-        p
+        result
     }
 
     fn reference(&self) -> Vector2<f64> {
@@ -172,7 +178,7 @@ impl Controller {
     }
 
     /// The exact limited step for `step`, the selection `limited` and the current parameters
-    /// `p` (those of `params_generation`: from `cached_params`).
+    /// `p` (those of `params_generation`: from `with_params`).
     fn limited_discretization(
         &mut self,
         p: &ControllerParams,
@@ -190,7 +196,7 @@ impl Controller {
     }
 
     /// The exact step for `step` with the current parameters `p` (those of `params_generation`:
-    /// from `cached_params`), from the cache if it matches.
+    /// from `with_params`), from the cache if it matches.
     fn discretization(
         &mut self,
         p: &ControllerParams,
@@ -339,13 +345,11 @@ impl Model for Controller {
     }
 
     fn update_outputs(&mut self) {
-        let p = self.cached_params();
-        self.write_outputs(&p);
+        self.with_params(|c, p| c.write_outputs(p));
     }
 
     fn update_derivatives(&mut self) {
-        let p = self.cached_params();
-        self.write_derivatives(&p);
+        self.with_params(|c, p| c.write_derivatives(p));
     }
 
     fn directional_derivative(
@@ -359,18 +363,31 @@ impl Model for Controller {
     }
 
     fn do_step(&mut self, _time: f64, step: f64) -> Result<(), ModelError> {
-        let p = self.cached_params();
+        self.with_params(|c, p| c.step_with(p, step))
+    }
+
+    fn values_restored(&mut self) {
+        self.cache.clear();
+        self.limited_cache.iter_mut().for_each(StepCache::clear);
+        self.continuous = None;
+        self.parameters_may_change();
+    }
+}
+
+impl Controller {
+    /// `Model::do_step` with the current parameters `p`.
+    fn step_with(&mut self, p: &ControllerParams, step: f64) -> Result<(), ModelError> {
         if p.mode == Some(Mode::PiSfbPio) {
             let (s, w) = (self.controller_state(), self.held_inputs());
-            let next = match self.limited_axes(&p) {
+            let next = match self.limited_axes(p) {
                 None => {
-                    let d = self.discretization(&p, step).map_err(ModelError)?;
+                    let d = self.discretization(p, step).map_err(ModelError)?;
                     d.phi * s + d.gamma * w
                 }
                 Some((limited, u_lim)) => {
                     let held = continuous::limited_inputs(&w, &u_lim);
                     let d = self
-                        .limited_discretization(&p, step, limited)
+                        .limited_discretization(p, step, limited)
                         .map_err(ModelError)?;
                     d.phi * s + d.gamma * held
                 }
@@ -391,13 +408,6 @@ impl Model for Controller {
         // lqr: no controller dynamics. The outputs are left to `update_outputs`: the importer
         // sets new inputs before it reads them, so computing them here would be wasted.
         Ok(())
-    }
-
-    fn values_restored(&mut self) {
-        self.cache.clear();
-        self.limited_cache.iter_mut().for_each(StepCache::clear);
-        self.continuous = None;
-        self.parameters_may_change();
     }
 }
 

@@ -76,10 +76,12 @@ impl CallingState {
 
     /// Can an instance of `interface` be in this state? (Checked when an FMU state is
     /// deserialized: a Co-Simulation state cannot be restored into a Model Exchange instance.)
-    pub fn belongs_to(self, interface: Interface) -> bool {
+    pub const fn belongs_to(self, interface: Interface) -> bool {
         match self {
-            StepComplete | StepFailed | StepCanceled => interface == Interface::CoSimulation,
-            EventMode | ContinuousTimeMode => interface == Interface::ModelExchange,
+            StepComplete | StepFailed | StepCanceled => {
+                matches!(interface, Interface::CoSimulation)
+            }
+            EventMode | ContinuousTimeMode => matches!(interface, Interface::ModelExchange),
             _ => true,
         }
     }
@@ -109,12 +111,14 @@ impl StateSet {
     }
 
     /// The states of this set an instance of `interface` can be in.
-    fn only(self, interface: Interface) -> StateSet {
+    const fn only(self, interface: Interface) -> StateSet {
         let mut bits = 0;
-        for s in CallingState::ALL {
-            if s.belongs_to(interface) {
-                bits |= s.bit();
+        let mut i = 0;
+        while i < CallingState::ALL.len() {
+            if CallingState::ALL[i].belongs_to(interface) {
+                bits |= CallingState::ALL[i].bit();
             }
+            i += 1;
         }
         StateSet(self.0 & bits)
     }
@@ -289,7 +293,7 @@ impl Function {
     }
 
     /// The interface this function belongs to (None: common to both).
-    pub fn interface(self) -> Option<Interface> {
+    pub const fn interface(self) -> Option<Interface> {
         match self {
             Function::SetRealInputDerivatives
             | Function::GetRealOutputDerivatives
@@ -315,12 +319,21 @@ impl Function {
     }
 
     /// The states in which the standard allows this function for an instance of `interface`
-    /// (empty for a function of the other interface).
+    /// (empty for a function of the other interface). Every call checks it, so it is a table,
+    /// [`Self::rule`] evaluated at compile time.
+    #[inline]
     pub fn allowed_in(self, interface: Interface) -> StateSet {
-        if self.interface().is_some_and(|i| i != interface) {
-            return StateSet::of(&[]);
+        ALLOWED[interface as usize][self as usize]
+    }
+
+    /// The calling-sequence rule of this function for an instance of `interface`.
+    const fn rule(self, interface: Interface) -> StateSet {
+        let me = matches!(interface, Interface::ModelExchange);
+        match self.interface() {
+            Some(Interface::ModelExchange) if !me => return StateSet::of(&[]),
+            Some(Interface::CoSimulation) if me => return StateSet::of(&[]),
+            _ => {}
         }
-        let me = interface == Interface::ModelExchange;
         let states = match self {
             Function::FreeInstance => StateSet::of(&CallingState::ALL),
             Function::SetDebugLogging | Function::Reset => ALIVE,
@@ -401,6 +414,24 @@ impl Function {
         states.only(interface)
     }
 }
+
+/// [`Function::rule`] of every function (by declaration order) for each interface (by
+/// declaration order of `Interface`).
+const ALLOWED: [[StateSet; Function::ALL.len()]; 2] = {
+    let mut table = [[StateSet(0); Function::ALL.len()]; 2];
+    let mut f = 0;
+    while f < Function::ALL.len() {
+        let function = Function::ALL[f];
+        // A build error if `Function::ALL` is not in declaration order.
+        assert!(function as usize == f);
+        table[Interface::ModelExchange as usize][function as usize] =
+            function.rule(Interface::ModelExchange);
+        table[Interface::CoSimulation as usize][function as usize] =
+            function.rule(Interface::CoSimulation);
+        f += 1;
+    }
+    table
+};
 
 #[cfg(test)]
 mod tests {

@@ -6,10 +6,9 @@
 //! Every method returns `Result<_, Fmi2Error>`; the exports log the error and turn it into the
 //! status (`Instance::fail`).
 
-use fmu_model::{
-    Causality, Diagnostic, Initial, Model, Number, VarKind, Variability, VariableInfo,
-};
+use fmu_model::{Causality, Diagnostic, Model, Number, VarKind, Variability, VariableInfo};
 
+use crate::access::{self, Access, AccessTable, Kinds};
 use crate::calling_state::{CallingState, Function, Interface};
 use crate::error::{Fmi2Error, NotSettable, StateUse};
 use crate::handles::{self, HandleMap};
@@ -46,6 +45,8 @@ pub struct Instance<M: Model> {
     /// FMU states handed out by this instance and not freed yet (see `handles.rs`: the
     /// `fmi2FMUstate` the importer gets is a token of this map).
     states: HandleMap<Snapshot<M>>,
+    /// The model's variables as the getters and setters check them (see `access.rs`).
+    access: AccessTable,
 }
 
 impl<M: Model> Instance<M> {
@@ -62,6 +63,7 @@ impl<M: Model> Instance<M> {
             derivatives_current: false,
             event_time: 0.0,
             states: HandleMap::default(),
+            access: AccessTable::new(M::info()),
         }
     }
 
@@ -171,32 +173,9 @@ impl<M: Model> Instance<M> {
         Ok(v)
     }
 
-    /// May `v` be set in the current state? (FMI 2.0, section 4.2.4, table of fmi2SetXXX.)
-    /// Inputs may also be set in Instantiated, as the Reference FMUs allow, so that importers
-    /// which apply every start value before initialization work.
-    #[inline]
+    /// May `v` be set in the current state? ([`access::settable_in`]; the reason if not.)
     fn settable(&self, v: &'static VariableInfo) -> Result<(), Fmi2Error> {
-        let allowed = match self.state {
-            CallingState::Instantiated => {
-                v.causality == Causality::Input
-                    || (v.variability != Variability::Constant
-                        && matches!(v.initial, Initial::Exact | Initial::Approx))
-            }
-            CallingState::InitializationMode => {
-                v.causality == Causality::Input
-                    || (v.variability != Variability::Constant && v.initial == Initial::Exact)
-            }
-            CallingState::StepComplete | CallingState::EventMode => {
-                v.causality == Causality::Input
-                    || (v.causality == Causality::Parameter
-                        && v.variability == Variability::Tunable)
-            }
-            // Model Exchange, section 3.2.3: only continuous-time inputs while integrating.
-            CallingState::ContinuousTimeMode => {
-                v.causality == Causality::Input && v.variability == Variability::Continuous
-            }
-            _ => false,
-        };
+        let allowed = access::settable_in(self.state, v);
         if allowed {
             return Ok(());
         }
@@ -235,40 +214,66 @@ impl<M: Model> Instance<M> {
         &mut self,
         vrs: &[u32],
         out: &mut [T],
-        kinds: &[VarKind],
-        read: impl Fn(&M, &VariableInfo) -> T,
+        expected: &[VarKind],
+        read: impl Fn(&fmu_model::ValuesRef<'_>, usize) -> T,
     ) -> Result<(), Fmi2Error> {
+        let kinds = Kinds::of(expected);
         self.refresh_outputs();
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            let v = self.lookup(vr, kinds)?;
-            if v.computed_derivative {
+            let Some(&Access {
+                index, derivative, ..
+            }) = self.access.get(vr, kinds)
+            else {
+                return Err(self.unknown_or_wrong_kind(vr, expected));
+            };
+            if derivative {
                 self.refresh_derivatives();
             }
-            *slot = read(&self.model, v);
+            *slot = read(&self.model.values(), index);
         }
         Ok(())
     }
 
+    /// The error of a value reference the access table refused: [`Self::lookup`]'s.
+    #[cold]
+    fn unknown_or_wrong_kind(&self, vr: u32, expected: &[VarKind]) -> Fmi2Error {
+        self.lookup(vr, expected).err().unwrap_or_else(|| {
+            Fmi2Error::Internal(format!(
+                "value reference {vr}: the access table and the variable table disagree"
+            ))
+        })
+    }
+
     /// The shape of the three setters: check everything, then write everything, so that a
-    /// rejected call leaves the instance untouched.
+    /// rejected call leaves the instance untouched. `accepts` is the value check of the type
+    /// (`check`'s verdict without its message); a value it refuses, or one of a variable that
+    /// may not be set now, is checked again by `lookup`, `settable` and `check`, whose error is
+    /// returned.
     fn set_values<T: Copy>(
         &mut self,
         vrs: &[u32],
         values: &[T],
-        kinds: &[VarKind],
+        expected: &[VarKind],
+        accepts: impl Fn(&Access, T) -> bool,
         check: impl Fn(&'static VariableInfo, T) -> Result<(), Fmi2Error>,
-        write: impl Fn(&mut M, &VariableInfo, T),
+        write: impl Fn(&mut M, &Access, T),
     ) -> Result<(), Fmi2Error> {
         // Two passes without allocating (this is on every communication step's path): the
         // second pass repeats the cheap table lookups of the first, which all succeeded.
+        let kinds = Kinds::of(expected);
         for (&vr, &value) in vrs.iter().zip(values) {
-            let v = self.lookup(vr, kinds)?;
-            self.settable(v)?;
-            check(v, value)?;
+            match self.access.get(vr, kinds) {
+                Some(a) if a.settable_in(self.state) && accepts(a, value) => {}
+                _ => {
+                    let v = self.lookup(vr, expected)?;
+                    self.settable(v)?;
+                    check(v, value)?;
+                }
+            }
         }
         for (&vr, &value) in vrs.iter().zip(values) {
-            if let Some(v) = M::info().variable(vr) {
-                write(&mut self.model, v, value);
+            if let Some(a) = self.access.get(vr, kinds) {
+                write(&mut self.model, a, value);
             }
         }
         self.dirty = true;
@@ -378,7 +383,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Fmi2Error> {
-        self.get_values(vrs, out, &[VarKind::Real], |m, v| m.values().real[v.index])?;
+        self.get_values(vrs, out, &[VarKind::Real], |values, i| values.real[i])?;
         // Stored values are finite (every write is checked); a computed one may overflow.
         match out.iter().position(|x| !x.is_finite()) {
             Some(i) => Err(Fmi2Error::NonFiniteValue {
@@ -393,7 +398,7 @@ impl<M: Model> Instance<M> {
             vrs,
             out,
             &[VarKind::Integer, VarKind::Enumeration],
-            |m, v| m.values().integer[v.index],
+            |values, i| values.integer[i],
         )
     }
 
@@ -404,19 +409,26 @@ impl<M: Model> Instance<M> {
         vrs: &[u32],
         out: &mut [T],
     ) -> Result<(), Fmi2Error> {
-        self.get_values(vrs, out, &[VarKind::Boolean], |m, v| {
-            T::from(m.values().boolean[v.index])
+        self.get_values(vrs, out, &[VarKind::Boolean], |values, i| {
+            T::from(values.boolean[i])
         })
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Fmi2Error> {
-        self.set_values(vrs, values, &[VarKind::Real], check_real, |m, v, x| {
-            if v.causality == Causality::Input {
-                m.write_input_or_state(v.index, x);
-            } else {
-                m.values_mut().real[v.index] = x;
-            }
-        })
+        self.set_values(
+            vrs,
+            values,
+            &[VarKind::Real],
+            |a, x| a.accepts_real(x),
+            check_real,
+            |m, a, x| {
+                if a.input {
+                    m.write_input_or_state(a.index, x);
+                } else {
+                    m.values_mut().real[a.index] = x;
+                }
+            },
+        )
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Fmi2Error> {
@@ -424,8 +436,9 @@ impl<M: Model> Instance<M> {
             vrs,
             values,
             &[VarKind::Integer, VarKind::Enumeration],
+            |a, x| check_integer(a.info, x).is_ok(),
             check_integer,
-            |m, v, x| m.values_mut().integer[v.index] = x,
+            |m, a, x| m.values_mut().integer[a.index] = x,
         )
     }
 
@@ -439,8 +452,9 @@ impl<M: Model> Instance<M> {
             vrs,
             values,
             &[VarKind::Boolean],
+            |_, _| true,
             |_, _| Ok(()),
-            |m, v, x| m.values_mut().boolean[v.index] = x != T::default(),
+            |m, a, x| m.values_mut().boolean[a.index] = x != T::default(),
         )
     }
 

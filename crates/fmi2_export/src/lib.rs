@@ -25,6 +25,7 @@
 //! barrier) is written once; the instance's [`logger::Logger`] has a sink for either standard's
 //! callback.
 
+pub mod access;
 pub mod calling_state;
 pub mod error;
 pub mod exports;
