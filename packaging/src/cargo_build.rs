@@ -34,11 +34,17 @@ pub fn fmi3_platform() -> Result<&'static str> {
     })
 }
 
-/// `cargo build --release -p <id> ...` for every model identifier; returns the path of each
+/// The cargo profile of the shipped libraries (`[profile.fmu]` of the workspace's Cargo.toml:
+/// the release profile with whole-program LTO, which only these two libraries get because it
+/// would slow every test binary's link as much).
+pub const FMU_PROFILE: &str = "fmu";
+
+/// `cargo build --profile fmu -p <id> ...` for every model identifier; returns the path of each
 /// built library, in the order given.
-pub fn build_release_libraries(model_identifiers: &[String]) -> Result<Vec<PathBuf>> {
+pub fn build_fmu_libraries(model_identifiers: &[String]) -> Result<Vec<PathBuf>> {
     let mut cmd = Command::new(paths::cargo());
-    cmd.current_dir(paths::root()).args(["build", "--release"]);
+    cmd.current_dir(paths::root())
+        .args(["build", "--profile", FMU_PROFILE]);
     for id in model_identifiers {
         cmd.args(["--package", id]);
     }
@@ -54,7 +60,7 @@ pub fn build_release_libraries(model_identifiers: &[String]) -> Result<Vec<PathB
                 "windows" => format!("{id}.{suffix}"),
                 _ => format!("lib{id}.{suffix}"),
             };
-            let lib = paths::target_dir().join("release").join(name);
+            let lib = paths::target_dir().join(FMU_PROFILE).join(name);
             if !lib.is_file() {
                 bail!("cargo build succeeded but {} is missing", lib.display());
             }

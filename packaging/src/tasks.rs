@@ -29,7 +29,7 @@ pub fn dist() -> Result<Vec<PathBuf>> {
         .iter()
         .map(|(_, d)| d.model_identifier.clone())
         .collect();
-    let libraries = cargo_build::build_release_libraries(&ids)?;
+    let libraries = cargo_build::build_fmu_libraries(&ids)?;
     let (platform, suffix) = cargo_build::platform()?;
     let fmi3_platform = cargo_build::fmi3_platform()?;
     std::fs::create_dir_all(paths::dist())?;

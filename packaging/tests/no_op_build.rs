@@ -23,7 +23,8 @@ fn no_op_builds_compile_nothing() {
     let builds: [&[&str]; 3] = [
         &[
             "build",
-            "--release",
+            "--profile",
+            "fmu",
             "-p",
             "heli_plant",
             "-p",
