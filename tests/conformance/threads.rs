@@ -2,7 +2,9 @@
 //! (each thread interleaving its instances step by step, of both FMUs at once), reproduce the
 //! trajectories of the same instances run one after the other on one thread, bit for bit, even
 //! while every thread also drives a third instance through error paths (rejected calls, logging,
-//! FMU-state round trips, resets) in between.
+//! FMU-state round trips, resets) in between. And handles stay exact while instances come and
+//! go on many threads at once: a freed handle is refused at once on every thread, and a live
+//! one keeps finding its own instance.
 
 use std::sync::{Arc, Barrier};
 
@@ -185,4 +187,45 @@ fn concurrent_instances_reproduce_sequential_trajectories_bit_for_bit() {
         "{compared} instances ({} FMUs x {INSTANCES_PER_FMU}) on {THREADS} threads, {STEPS} steps each: bit-identical",
         fmus.len()
     );
+}
+
+/// The instance table's lookup cache (64 slots shared by every thread of the process) is filled,
+/// evicted and emptied by 8 threads at once, each creating and freeing short-lived instances
+/// (thousands of handles, so slots are shared) while it steps a long-lived one: every freed
+/// handle is refused on the next call, every live one answers.
+#[test]
+fn handles_stay_exact_while_instances_come_and_go_on_many_threads() {
+    const ROUNDS: usize = 300;
+    let fmus = fmu::all();
+    let barrier = Arc::new(Barrier::new(THREADS));
+    std::thread::scope(|scope| {
+        for thread in 0..THREADS {
+            let fmu = &fmus[thread % fmus.len()];
+            let barrier = Arc::clone(&barrier);
+            scope.spawn(move || {
+                let d = &fmu.description;
+                let long_lived = drive(fmu, State::StepComplete, "long-lived").expect("init");
+                barrier.wait();
+                for n in 0..ROUNDS {
+                    let short_lived = fmu.instance("short-lived");
+                    let stale = short_lived.c;
+                    assert_eq!(short_lived.reset(), OK, "{} round {n}", fmu.id());
+                    short_lived.free();
+                    assert_eq!(
+                        unsafe { fmu.lib.fmi2Reset(stale) },
+                        fmu::ERROR,
+                        "{}: a freed handle was answered (round {n})",
+                        fmu.id()
+                    );
+                    let t = d.start_time + n as f64 * d.step_size;
+                    assert_eq!(
+                        long_lived.do_step(t, d.step_size),
+                        OK,
+                        "{}: the live instance was lost (round {n})",
+                        fmu.id()
+                    );
+                }
+            });
+        }
+    });
 }

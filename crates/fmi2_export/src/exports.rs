@@ -9,11 +9,10 @@
 //! caught and reported as fmi2Fatal.
 #![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-use std::cell::Cell;
 use std::ffi::{CStr, c_char};
 use std::marker::PhantomData;
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering, fence};
 use std::sync::{LazyLock, PoisonError, RwLock};
 
 use fmu_model::Model;
@@ -45,34 +44,89 @@ fn new_live() -> Live {
 /// token of this table (see `handles.rs`); the values are the addresses of the boxed
 /// instances. This is the one piece of process-wide state of the layer: it holds no model data.
 ///
-/// Every call looks its handle up here. The last lookup of each thread is remembered with the
-/// number of instances freed so far: a call with the same handle while no instance was freed
-/// since finds the same live instance without taking the lock (an atomic load instead of two
-/// atomic read-modify-writes of the lock, on every call of a closed loop). Any free, of any
-/// instance, makes every thread look up again under the lock, so a freed handle is refused as
-/// before.
+/// Every call looks its handle up here. The locked map is the authority; in front of it a
+/// small cache answers the calls of a closed loop without the lock (whose two atomic
+/// read-modify-writes per call were most of a lookup) and without thread-local storage (a
+/// `__tls_get_addr` call per lookup in a shared library). Entries are filled only under the
+/// map's read lock and removed under its write lock, before the instance is dropped, so the
+/// cache never answers for a freed handle.
 pub struct InstanceTable<M> {
     live: LazyLock<Live>,
-    /// Instances unregistered so far (incremented under the write lock, before the instance is
-    /// dropped).
-    freed: AtomicU64,
+    cache: [CacheSlot; CACHE_SLOTS],
     _model: PhantomData<fn() -> M>,
 }
 
-/// A thread's last lookup: (table address, token, instance address, `freed` when looked up).
-type LastLookup = (usize, usize, usize, u64);
+/// Slots of the lookup cache. A token's slot is `(token >> 1) % CACHE_SLOTS`: successive
+/// tokens differ by `handles::STRIDE`, whose half is odd, so 64 successive instances never
+/// share a slot (the conformance suite runs 16 of each model on 8 threads).
+const CACHE_SLOTS: usize = 64;
 
-thread_local! {
-    static LAST_LOOKUP: Cell<LastLookup> = const { Cell::new((0, 0, 0, u64::MAX)) };
+/// One cached (token, address) pair behind a sequence lock: `sequence` is odd while a writer
+/// changes the pair, and a reader takes the pair only if it read the same even sequence before
+/// and after it. Every field is atomic, so a torn read is detected, never undefined.
+struct CacheSlot {
+    sequence: AtomicU64,
+    token: AtomicUsize,
+    address: AtomicUsize,
 }
+
+impl CacheSlot {
+    const fn new() -> Self {
+        CacheSlot {
+            sequence: AtomicU64::new(0),
+            token: AtomicUsize::new(EMPTY_TOKEN),
+            address: AtomicUsize::new(0),
+        }
+    }
+
+    /// The cached address of `token`, if this slot holds it.
+    #[inline]
+    fn read(&self, token: usize) -> Option<usize> {
+        let before = self.sequence.load(Ordering::Acquire);
+        let cached = self.token.load(Ordering::Relaxed);
+        let address = self.address.load(Ordering::Relaxed);
+        fence(Ordering::Acquire);
+        let after = self.sequence.load(Ordering::Relaxed);
+        (before.is_multiple_of(2) && before == after && cached == token && token != EMPTY_TOKEN)
+            .then_some(address)
+    }
+
+    /// Stores the pair unless another writer holds the slot (then the cache just misses
+    /// again). Callers hold the map's lock: the read lock to fill, the write lock to remove.
+    fn write(&self, token: usize, address: usize) {
+        let sequence = self.sequence.load(Ordering::Relaxed);
+        if !sequence.is_multiple_of(2)
+            || self
+                .sequence
+                .compare_exchange(sequence, sequence + 1, Ordering::Relaxed, Ordering::Relaxed)
+                .is_err()
+        {
+            return;
+        }
+        // Orders the odd sequence before the new pair for a reader that sees the pair.
+        fence(Ordering::Release);
+        self.token.store(token, Ordering::Relaxed);
+        self.address.store(address, Ordering::Relaxed);
+        self.sequence.store(sequence + 2, Ordering::Release);
+    }
+}
+
+/// The token of an empty slot. Tokens are odd (`handles.rs`), so no live instance has it; a
+/// null handle, whose token it is, is refused by the check in `CacheSlot::read`.
+const EMPTY_TOKEN: usize = 0;
 
 impl<M: Model> InstanceTable<M> {
     pub const fn new() -> Self {
         InstanceTable {
             live: LazyLock::new(new_live),
-            freed: AtomicU64::new(0),
+            cache: [const { CacheSlot::new() }; CACHE_SLOTS],
             _model: PhantomData,
         }
+    }
+
+    #[inline]
+    fn slot(&self, token: usize) -> &CacheSlot {
+        &self.cache[(token >> 1) % CACHE_SLOTS]
     }
 
     /// Keeps `instance` alive under a new handle.
@@ -90,33 +144,40 @@ impl<M: Model> InstanceTable<M> {
     ///
     /// SAFETY: the importer must not free an instance while another call on it is running (FMI
     /// 2.0, section 2.1.4: calls on one instance are not concurrent).
+    #[inline]
     pub unsafe fn get<'a>(&self, c: fmi2Component) -> Option<&'a mut Instance<M>> {
         let token = handles::token_of(c);
-        let table = std::ptr::from_ref(self).addr();
-        // Loaded before the table is read: a free after this load changes the count the next
-        // call compares with.
-        let freed = self.freed.load(Ordering::Acquire);
-        let (t, k, a, f) = LAST_LOOKUP.get();
-        let address = if (t, k, f) == (table, token, freed) {
-            a
-        } else {
-            let a = *self
-                .live
-                .read()
-                .unwrap_or_else(PoisonError::into_inner)
-                .get(token)?;
-            LAST_LOOKUP.set((table, token, a, freed));
-            a
+        let address = match self.slot(token).read(token) {
+            Some(address) => address,
+            None => self.look_up_and_cache(token)?,
         };
         // SAFETY: registered addresses are live boxes until fmi2FreeInstance unregisters them.
         Some(unsafe { &mut *(address as *mut Instance<M>) })
     }
 
+    /// The locked lookup of a token the cache did not hold. Out of line, so that the cache's
+    /// test inlines into every exported function without this path's register pressure.
+    #[cold]
+    #[inline(never)]
+    fn look_up_and_cache(&self, token: usize) -> Option<usize> {
+        let live = self.live.read().unwrap_or_else(PoisonError::into_inner);
+        let address = *live.get(token)?;
+        // Under the read lock: a concurrent fmi2FreeInstance of this token cannot remove it
+        // between the lookup and the fill.
+        self.slot(token).write(token, address);
+        Some(address)
+    }
+
     /// Unregisters `c` and gives back its instance (None if it is not a live instance).
     pub fn take(&self, c: fmi2Component) -> Option<Box<Instance<M>>> {
+        let token = handles::token_of(c);
         let mut live = self.live.write().unwrap_or_else(PoisonError::into_inner);
-        let address = live.remove(handles::token_of(c))?;
-        self.freed.fetch_add(1, Ordering::Release);
+        let address = live.remove(token)?;
+        // Under the write lock no reader fills a slot, so this write always takes it.
+        let slot = self.slot(token);
+        if slot.read(token).is_some() {
+            slot.write(EMPTY_TOKEN, 0);
+        }
         drop(live);
         // SAFETY: the address came from Box::into_raw in `register` and was registered until
         // just now, so this is its only owner.
@@ -783,5 +844,46 @@ pub unsafe fn get_boolean_status<M: Model>(
             let status = inst.get_boolean_status(kind)?;
             write_out(value, status, "value").map(ok)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cache_slot_answers_only_for_its_token() {
+        let slot = CacheSlot::new();
+        // An empty slot does not answer for the null handle, whose token is the empty one.
+        assert_eq!(slot.read(EMPTY_TOKEN), None);
+        assert_eq!(slot.read(7), None);
+        slot.write(7, 0x1000);
+        assert_eq!(slot.read(7), Some(0x1000));
+        assert_eq!(slot.read(9), None);
+        slot.write(EMPTY_TOKEN, 0);
+        assert_eq!(slot.read(7), None);
+        assert_eq!(slot.read(EMPTY_TOKEN), None);
+    }
+
+    #[test]
+    fn a_slot_being_written_neither_answers_nor_takes_a_second_writer() {
+        let slot = CacheSlot::new();
+        slot.write(7, 0x1000);
+        // A writer holds the slot (odd sequence): readers miss, a second writer leaves it.
+        slot.sequence.fetch_add(1, Ordering::Relaxed);
+        assert_eq!(slot.read(7), None);
+        slot.write(9, 0x2000);
+        slot.sequence.fetch_add(1, Ordering::Relaxed);
+        assert_eq!(slot.read(7), Some(0x1000));
+        assert_eq!(slot.read(9), None);
+    }
+
+    #[test]
+    fn successive_tokens_take_distinct_slots() {
+        let mut map = HandleMap::default();
+        let slots: std::collections::HashSet<usize> = (0..CACHE_SLOTS)
+            .map(|_| (map.insert(()) >> 1) % CACHE_SLOTS)
+            .collect();
+        assert_eq!(slots.len(), CACHE_SLOTS);
     }
 }
