@@ -1,5 +1,5 @@
-//! What every `fmi2Get*` and `fmi2Set*` checks per value, decided once per model instead of per
-//! value: for each value reference the variable's kind, storage index, the calling states in
+//! What every `fmi2Get*` and `fmi2Set*` checks per value, decided once when an instance is
+//! created instead of on every value: for each value reference the variable's kind, storage index, the calling states in
 //! which it may be set and, for a Real, the interval of acceptable values.
 //!
 //! The table is only a shortcut. The rules themselves are [`settable_in`] (which states allow
@@ -11,7 +11,7 @@
 
 use fmu_model::{Causality, Initial, ModelInfo, VarKind, Variability, VariableInfo};
 
-use crate::calling_state::CallingState;
+use crate::calling_state::{CallingState, StateSet};
 
 /// May `v` be set in `state`? (FMI 2.0, section 4.2.4, table of fmi2SetXXX; section 3.2.3 for
 /// Model Exchange.) Inputs may also be set in Instantiated, as the Reference FMUs allow, so
@@ -71,8 +71,8 @@ pub struct Access {
     pub input: bool,
     /// A derivative variable computed on demand (`VariableInfo::computed_derivative`).
     pub derivative: bool,
-    /// The calling states in which it may be set, one bit per `CallingState` code.
-    settable: u16,
+    /// The calling states in which it may be set.
+    settable: StateSet,
     /// A Real is acceptable iff `lo <= x <= hi`: its min and max, clipped to the finite
     /// numbers, so that NaN and the infinities fail the same two comparisons.
     lo: f64,
@@ -81,17 +81,13 @@ pub struct Access {
 
 impl Access {
     fn new(v: &'static VariableInfo) -> Access {
-        let settable = CallingState::ALL
-            .into_iter()
-            .filter(|&s| settable_in(s, v))
-            .fold(0, |bits, s| bits | 1 << s as u8);
         Access {
             info: v,
             kind: v.kind,
             index: v.index,
             input: v.causality == Causality::Input,
             derivative: v.computed_derivative,
-            settable,
+            settable: StateSet::all_where(|s| settable_in(s, v)),
             lo: v.min.unwrap_or(f64::MIN).max(f64::MIN),
             hi: v.max.unwrap_or(f64::MAX).min(f64::MAX),
         }
@@ -99,7 +95,7 @@ impl Access {
 
     #[inline]
     pub fn settable_in(&self, state: CallingState) -> bool {
-        self.settable & (1 << state as u8) != 0
+        self.settable.contains(state)
     }
 
     /// Is the Real `x` finite and within min and max?

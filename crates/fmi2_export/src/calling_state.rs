@@ -106,6 +106,18 @@ impl StateSet {
         StateSet(bits)
     }
 
+    /// The states for which `keep` holds.
+    pub fn all_where(keep: impl Fn(CallingState) -> bool) -> StateSet {
+        let mut bits = 0;
+        for s in CallingState::ALL {
+            if keep(s) {
+                bits |= s.bit();
+            }
+        }
+        StateSet(bits)
+    }
+
+    #[inline]
     pub fn contains(self, state: CallingState) -> bool {
         self.0 & state.bit() != 0
     }

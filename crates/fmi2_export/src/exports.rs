@@ -56,10 +56,16 @@ pub struct InstanceTable<M> {
     _model: PhantomData<fn() -> M>,
 }
 
-/// Slots of the lookup cache. A token's slot is `(token >> 1) % CACHE_SLOTS`: successive
-/// tokens differ by `handles::STRIDE`, whose half is odd, so 64 successive instances never
-/// share a slot (the conformance suite runs 16 of each model on 8 threads).
+/// Slots of the lookup cache.
 const CACHE_SLOTS: usize = 64;
+
+/// The cache slot of `token`: successive tokens differ by `handles::STRIDE`, whose half is odd,
+/// so 64 successive instances never share a slot (the conformance suite runs 16 of each model
+/// on 8 threads).
+#[inline]
+fn slot_of(token: usize) -> usize {
+    (token >> 1) % CACHE_SLOTS
+}
 
 /// One cached (token, address) pair behind a sequence lock: `sequence` is odd while a writer
 /// changes the pair, and a reader takes the pair only if it read the same even sequence before
@@ -126,7 +132,7 @@ impl<M: Model> InstanceTable<M> {
 
     #[inline]
     fn slot(&self, token: usize) -> &CacheSlot {
-        &self.cache[(token >> 1) % CACHE_SLOTS]
+        &self.cache[slot_of(token)]
     }
 
     /// Keeps `instance` alive under a new handle.
@@ -881,9 +887,8 @@ mod tests {
     #[test]
     fn successive_tokens_take_distinct_slots() {
         let mut map = HandleMap::default();
-        let slots: std::collections::HashSet<usize> = (0..CACHE_SLOTS)
-            .map(|_| (map.insert(()) >> 1) % CACHE_SLOTS)
-            .collect();
+        let slots: std::collections::HashSet<usize> =
+            (0..CACHE_SLOTS).map(|_| slot_of(map.insert(()))).collect();
         assert_eq!(slots.len(), CACHE_SLOTS);
     }
 }

@@ -88,18 +88,22 @@ impl PlantsArgs {
 
     /// Plants [first, first + count) of the plants file.
     pub fn plants(&self) -> Result<Vec<Plant>> {
-        let all = evaluation::read_plants(&self.plants).map_err(|e| anyhow!(e))?;
-        let count = self.count.unwrap_or(all.len().saturating_sub(self.first));
-        match all.get(self.first..self.first + count) {
-            Some(plants) => Ok(plants.to_vec()),
-            None => bail!(
+        let mut plants = evaluation::read_plants(&self.plants).map_err(|e| anyhow!(e))?;
+        let count = self
+            .count
+            .unwrap_or(plants.len().saturating_sub(self.first));
+        if plants.get(self.first..self.first + count).is_none() {
+            bail!(
                 "plants {}..{} asked for, {} has {}",
                 self.first,
                 self.first + count,
                 self.plants.display(),
-                all.len()
-            ),
+                plants.len()
+            );
         }
+        plants.truncate(self.first + count);
+        plants.drain(..self.first);
+        Ok(plants)
     }
 
     /// The threads of an in-process run.
