@@ -376,20 +376,24 @@ impl Model for Controller {
 
 impl Controller {
     /// `Model::do_step` with the current parameters `p`.
+    // The products take their matrices by reference, which clippy calls needless: by value,
+    // `d.phi * s` copies the 8x8 Phi (512 bytes) into the product on every step (a `memcpy`
+    // in the FMU's profile; the arithmetic is the same).
+    #[allow(clippy::op_ref)]
     fn step_with(&mut self, p: &ControllerParams, step: f64) -> Result<(), ModelError> {
         if p.mode == Some(Mode::PiSfbPio) {
             let (s, w) = (self.controller_state(), self.held_inputs());
             let next = match self.limited_axes(p) {
                 None => {
                     let d = self.discretization(p, step).map_err(ModelError)?;
-                    d.phi * s + d.gamma * w
+                    &d.phi * &s + &d.gamma * &w
                 }
                 Some((limited, u_lim)) => {
                     let held = continuous::limited_inputs(&w, &u_lim);
                     let d = self
                         .limited_discretization(p, step, limited)
                         .map_err(ModelError)?;
-                    d.phi * s + d.gamma * held
+                    &d.phi * &s + &d.gamma * &held
                 }
             };
             if let Some(i) = next.iter().position(|v| !v.is_finite()) {
