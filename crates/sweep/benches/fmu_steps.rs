@@ -1,7 +1,8 @@
 //! Benchmarks of the FMUs through the C ABI (the `fmi` crate's importer, as the master calls
 //! them), of whole closed loops in the Rust master, of one Model Exchange derivative evaluation
-//! against one Co-Simulation step (`heli_sweep::call_cost`), and of the model's floor (the bare
-//! right-hand side, one RK4 step, the controller's exact step) for comparison.
+//! against one Co-Simulation step (`heli_sweep::call_cost`), and of the model's floor (the same
+//! closed loop on the models in process; the bare right-hand side, one RK4 step, the
+//! controller's exact step) for comparison.
 //!
 //! Each FMU-level measurement runs blocks of one 10 s run (10,000 steps of 1 ms) from a freshly
 //! initialized instance; only the doStep loop is timed (reset and initialization are not).
@@ -21,7 +22,7 @@ use heli_models::cases::{StartValue, StartValues, experiments};
 use heli_models::controller::Controller;
 use heli_models::controller::exact_step::Discretization;
 use heli_models::controller::state_space::{InputMatrix, StateMatrix, controller_dynamics};
-use heli_models::experiment::{Experiment, Record, communication_points};
+use heli_models::experiment::{Experiment, InProcess, Record, communication_points};
 use heli_models::plant::HeliParams;
 use heli_models::plant::dynamics::nonlinear_rhs;
 use heli_sweep::closed_loop;
@@ -200,9 +201,13 @@ fn controller_steps(c: &mut Criterion) {
     group.finish();
 }
 
+/// A 10 s closed loop of the sweep (reset, initialization and metrics included) through the
+/// FMUs in the Rust master, and the same run on the models called in process, without the FMI
+/// layer: the sweep's floor (`heli_sweep sweep --in-process`).
 fn closed_loops(c: &mut Criterion) {
     let paths = fmu_paths();
     let mut master = Master::new(&paths, "bench").unwrap();
+    let mut in_process = InProcess::default();
     let nominal = master.nominal_parameters();
     let mut recorder = Record::default();
     let mut group = c.benchmark_group("closed_loop_10s_master");
@@ -214,6 +219,13 @@ fn closed_loops(c: &mut Criterion) {
             b.iter_custom(|n| {
                 cpu_time(n, || {
                     closed_loop::run(&mut master, &exp, &mut recorder).unwrap()
+                })
+            })
+        });
+        group.bench_function(format!("{name} in process (floor)"), |b| {
+            b.iter_custom(|n| {
+                cpu_time(n, || {
+                    closed_loop::run(&mut in_process, &exp, &mut recorder).unwrap()
                 })
             })
         });

@@ -1,11 +1,10 @@
-//! One sample of the sweep: a closed-loop run through the [`Master`], watched for divergence,
-//! and the metrics of its response.
+//! One sample of the sweep: a closed-loop run through the [`Master`](crate::master::Master)
+//! (or, for the sweep's floor, on the models in process), watched for divergence, and the
+//! metrics of its response.
 
 use anyhow::Result;
-use heli_models::experiment::{Experiment, Flow, Outcome, Record};
+use heli_models::experiment::{self, Experiment, Flow, GridError, LoopUnits, Outcome, Record};
 use heli_models::metrics::RunMetrics;
-
-use crate::master::Master;
 
 /// Where a run is stopped as diverged (defined with the scheme, in `heli_models::experiment`).
 pub use heli_models::experiment::DIVERGENCE_BOUND;
@@ -35,21 +34,27 @@ impl End {
     }
 }
 
-/// Run `exp` on `master`, recording into `rec` (reused from run to run); metrics only for a
-/// completed (stable) run.
-pub fn run(
-    master: &mut Master,
+/// Run `exp` on `units` (the FMUs' [`Master`](crate::master::Master), or the models in
+/// process), recording into `rec` (reused from run to run); metrics only for a completed
+/// (stable) run.
+pub fn run<U>(
+    units: &mut U,
     exp: &Experiment,
     rec: &mut Record,
-) -> Result<(End, Option<RunMetrics>)> {
+) -> Result<(End, Option<RunMetrics>)>
+where
+    U: LoopUnits,
+    U::Error: From<GridError> + Into<anyhow::Error>,
+{
     rec.clear();
-    let outcome = master.run(exp, |s| {
+    let outcome = experiment::run(units, exp, |s| {
         if !s.angles_bounded() {
             return Flow::Stop;
         }
         rec.push(s);
         Flow::Continue
-    })?;
+    })
+    .map_err(Into::into)?;
     let end = match outcome {
         Outcome::Completed => End::Completed,
         Outcome::Stopped { t } => End::Diverged { t },

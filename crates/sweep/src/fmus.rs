@@ -3,12 +3,15 @@
 //! the master looks every variable up by name in the FMU itself and never hard-codes a value
 //! reference or an Enumeration value.
 
+use std::fs::File;
+use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::traits::FmiImport;
 use heli_models::cases::{StartValue, StartValues};
+use heli_models::params::{HeliParams, UNCERTAIN};
 use model_description::{Kind, ModelDescription, Variable};
 
 /// Where the packaged FMUs are (`cargo xtask dist` writes them to `dist/`).
@@ -56,6 +59,56 @@ pub struct TypedValues {
     pub boolean: (Vec<u32>, Vec<i32>),
 }
 
+/// The model description packaged in the FMU at `path`, read from the archive alone (nothing
+/// unpacked: for what needs no binary, such as the nominal parameters of a sweep's report).
+pub fn read_description(path: &Path) -> Result<ModelDescription> {
+    let file = File::open(path).with_context(|| format!("opening {}", path.display()))?;
+    let mut archive = zip::ZipArchive::new(BufReader::new(file))
+        .with_context(|| format!("{} is not a zip archive", path.display()))?;
+    let mut xml = String::new();
+    archive
+        .by_name("modelDescription.xml")
+        .with_context(|| format!("{} has no modelDescription.xml", path.display()))?
+        .read_to_string(&mut xml)
+        .with_context(|| format!("reading modelDescription.xml of {}", path.display()))?;
+    model_description::parse(&xml).map_err(|e| anyhow!("{}: {e}", path.display()))
+}
+
+/// The plant's nominal physical parameters (in the order of `HeliParams::NAMES`): the start
+/// values of the plant FMU's model description.
+pub fn nominal_of(plant: &ModelDescription) -> Result<[f64; UNCERTAIN]> {
+    let mut nominal = [0.0; UNCERTAIN];
+    for (slot, name) in nominal.iter_mut().zip(HeliParams::NAMES) {
+        *slot = real_start(plant, name)?;
+    }
+    Ok(nominal)
+}
+
+/// [`nominal_of`] the plant FMU at `path`, without unpacking it.
+pub fn nominal_parameters(path: &Path) -> Result<[f64; UNCERTAIN]> {
+    nominal_of(&read_description(path)?)
+}
+
+fn variable<'a>(description: &'a ModelDescription, name: &str) -> Result<&'a Variable> {
+    description
+        .variable(name)
+        .ok_or_else(|| anyhow!("{} has no variable {name:?}", description.model_identifier))
+}
+
+/// The start value of the Real variable `name` (a parameter's default).
+fn real_start(description: &ModelDescription, name: &str) -> Result<f64> {
+    let v = variable(description, name)?;
+    if v.kind != Kind::Real {
+        bail!("{name} is not a Real variable");
+    }
+    v.start
+        .as_deref()
+        .with_context(|| format!("{name} has no start value"))?
+        .trim()
+        .parse()
+        .with_context(|| format!("{name}: bad start value"))
+}
+
 impl Fmu {
     /// Unzips `path` to its own temporary directory (every call makes a separate copy of the
     /// shared library, so each worker thread loads its own) and reads its model description.
@@ -74,12 +127,7 @@ impl Fmu {
     }
 
     pub fn variable(&self, name: &str) -> Result<&Variable> {
-        self.description.variable(name).ok_or_else(|| {
-            anyhow!(
-                "{} has no variable {name:?}",
-                self.description.model_identifier
-            )
-        })
+        variable(&self.description, name)
     }
 
     /// Value reference of the variable `name`.
@@ -94,20 +142,6 @@ impl Fmu {
             *slot = self.vr(name)?;
         }
         Ok(out)
-    }
-
-    /// The start value of the Real variable `name` (a parameter's default).
-    pub fn real_start(&self, name: &str) -> Result<f64> {
-        let v = self.variable(name)?;
-        if v.kind != Kind::Real {
-            bail!("{name} is not a Real variable");
-        }
-        v.start
-            .as_deref()
-            .with_context(|| format!("{name} has no start value"))?
-            .trim()
-            .parse()
-            .with_context(|| format!("{name}: bad start value"))
     }
 
     /// `values` as the value references and values of each setter, checked against the types

@@ -21,7 +21,7 @@ use heli_sweep::output::{
 };
 use heli_sweep::robust_check::{self, CheckConfig};
 use heli_sweep::summary::{markdown, summarize};
-use heli_sweep::sweep::{self, SweepConfig, SweepOutcome};
+use heli_sweep::sweep::{self, SweepConfig, SweepOutcome, Units};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
 
@@ -89,6 +89,11 @@ enum Command {
         /// number of workers that ran them).
         #[arg(long, value_name = "S", requires = "results")]
         wall_time: Option<f64>,
+        /// Run the plant and controller models linked into this program instead of the FMUs
+        /// (no FMI layer; the same rows): the floor that the sweep's cost is measured against
+        /// (docs/performance.md).
+        #[arg(long, conflicts_with = "results")]
+        in_process: bool,
     },
     /// One closed-loop run written to CSV, one row per communication point.
     Trajectory {
@@ -290,6 +295,7 @@ fn run(cli: Cli) -> Result<()> {
             first,
             results,
             wall_time,
+            in_process,
         } => {
             if samples == 0 {
                 bail!("--samples must be at least 1");
@@ -320,7 +326,11 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
             let cfg = SweepConfig {
-                fmus: FmuPaths::in_dir(&cli.dist)?,
+                units: if in_process {
+                    Units::InProcess
+                } else {
+                    Units::Fmus(FmuPaths::in_dir(&cli.dist)?)
+                },
                 first,
                 samples,
                 spread,
@@ -334,7 +344,7 @@ fn run(cli: Cli) -> Result<()> {
             };
             match results {
                 Some(rows) => {
-                    let nominal = Master::new(&cfg.fmus, "nominal")?.nominal_parameters();
+                    let nominal = cfg.units.nominal_parameters()?;
                     let outcome = sweep::from_rows(&cfg, read_samples(&rows)?, &nominal)
                         .with_context(|| format!("{}", rows.display()))?;
                     write_samples(&out.join("samples.csv"), &outcome.results, cfg.t_stop)?;
@@ -512,7 +522,7 @@ fn sweep_command(cfg: &SweepConfig, out: &Path) -> Result<()> {
 /// Writes summary.md of `outcome` (whose samples.csv is written) into `out`, and prints the
 /// summary; `wall` is the wall time of the runs (s).
 fn write_report(cfg: &SweepConfig, outcome: &SweepOutcome, wall: f64, out: &Path) -> Result<()> {
-    let nominal = Master::new(&cfg.fmus, "nominal")?.nominal_parameters();
+    let nominal = cfg.units.nominal_parameters()?;
     let samples_csv = out.join("samples.csv");
     let summaries: Vec<_> = cfg
         .controllers

@@ -12,9 +12,9 @@ use heli_models::experiment::{
     self, CONTROLLER_OUTPUTS, Experiment, Flow, LoopUnits, MEASUREMENTS, Outcome, PLANT_INPUTS,
     REFERENCES, Sample, Unit,
 };
-use heli_models::params::{HeliParams, UNCERTAIN};
+use heli_models::params::UNCERTAIN;
 
-use crate::fmus::{Fmu, FmuPaths, TypedValues};
+use crate::fmus::{self, Fmu, FmuPaths, TypedValues};
 
 /// Value references of every variable the scheme exchanges, read from the model descriptions.
 struct References {
@@ -89,10 +89,7 @@ impl Master {
         let plant_fmu = Fmu::load(&paths.plant)?;
         let controller_fmu = Fmu::load(&paths.controller)?;
         let refs = References::read(&plant_fmu, &controller_fmu)?;
-        let mut nominal = [0.0; UNCERTAIN];
-        for (slot, p) in nominal.iter_mut().zip(HeliParams::NAMES) {
-            *slot = plant_fmu.real_start(p)?;
-        }
+        let nominal = fmus::nominal_of(&plant_fmu.description)?;
         let plant = plant_fmu
             .import
             .instantiate_cs(&format!("{name}.plant"), false, false)

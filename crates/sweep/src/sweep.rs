@@ -3,6 +3,10 @@
 //! [`Master`] (importers and instances are not `Send`); a worker takes the next (sample,
 //! controller) job from a shared counter and sends the result back. Setting `stop` (Ctrl-C)
 //! lets every worker finish its current run and quit: the results so far are returned.
+//!
+//! [`Units::InProcess`] runs the same sweep on the models linked into this program, without
+//! the FMI layer: the floor that the FMU sweep's cost is measured against
+//! (docs/performance.md). Both write the same rows.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -10,7 +14,7 @@ use std::sync::mpsc;
 
 use anyhow::{Context, Result, anyhow};
 use heli_models::cases::{self, Case, Controller, Plant};
-use heli_models::experiment::{Experiment, Record};
+use heli_models::experiment::{Experiment, GridError, InProcess, LoopUnits, Record};
 use heli_models::metrics::RunMetrics;
 use heli_models::params::UNCERTAIN;
 
@@ -22,9 +26,31 @@ use crate::sampling;
 /// The plant's ten physical parameters of one sample (in the order of `HeliParams::NAMES`).
 pub type PlantParameters = [f64; UNCERTAIN];
 
+/// What runs the closed loops of a sweep.
+#[derive(Debug, Clone)]
+pub enum Units {
+    /// The packaged FMUs through the `fmi` crate's importer (each worker imports its own
+    /// copy): the sweep.
+    Fmus(FmuPaths),
+    /// The plant and controller models called directly in this process, with no FMI layer
+    /// between them and the master: the sweep's floor, for benchmarks.
+    InProcess,
+}
+
+impl Units {
+    /// The plant's nominal physical parameters, which the samples scale: the start values of
+    /// the plant FMU's model description, or of the plant model itself in process.
+    pub fn nominal_parameters(&self) -> Result<PlantParameters> {
+        match self {
+            Units::Fmus(paths) => crate::fmus::nominal_parameters(&paths.plant),
+            Units::InProcess => Ok(InProcess::default().plant.params().uncertain()),
+        }
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct SweepConfig {
-    pub fmus: FmuPaths,
+    pub units: Units,
     /// Index of the first sample: the sweep runs samples [first, first + samples), each the
     /// same run as in a sweep from 0 (a shard of a larger sweep).
     pub first: u64,
@@ -71,9 +97,40 @@ fn worker(
     stop: &AtomicBool,
     results: &mpsc::SyncSender<Result<SampleResult>>,
 ) -> Result<()> {
-    let mut master = Master::new(&cfg.fmus, &format!("sweep{id}"))
-        .with_context(|| format!("worker {id}: loading the FMUs"))?;
-    let nominal = master.nominal_parameters();
+    match &cfg.units {
+        Units::Fmus(paths) => {
+            let mut master = Master::new(paths, &format!("sweep{id}"))
+                .with_context(|| format!("worker {id}: loading the FMUs"))?;
+            let nominal = master.nominal_parameters();
+            run_jobs(cfg, &mut master, &nominal, next_job, stop, results)
+        }
+        Units::InProcess => {
+            let nominal = cfg.units.nominal_parameters()?;
+            run_jobs(
+                cfg,
+                &mut InProcess::default(),
+                &nominal,
+                next_job,
+                stop,
+                results,
+            )
+        }
+    }
+}
+
+/// Takes jobs until there are none left (or `stop`), running each on `units`.
+fn run_jobs<U>(
+    cfg: &SweepConfig,
+    units: &mut U,
+    nominal: &PlantParameters,
+    next_job: &AtomicU64,
+    stop: &AtomicBool,
+    results: &mpsc::SyncSender<Result<SampleResult>>,
+) -> Result<()>
+where
+    U: LoopUnits,
+    U::Error: From<GridError> + Into<anyhow::Error>,
+{
     let mut recorder = Record::default();
     let n_controllers = cfg.controllers.len() as u64;
     while !stop.load(Ordering::Relaxed) {
@@ -83,9 +140,9 @@ fn worker(
         }
         let index = cfg.first + job / n_controllers;
         let controller = cfg.controllers[(job % n_controllers) as usize];
-        let parameters = sampling::draw(cfg.seed, index, &nominal, cfg.spread);
+        let parameters = sampling::draw(cfg.seed, index, nominal, cfg.spread);
         let exp = experiment(cfg, controller, parameters);
-        let result = closed_loop::run(&mut master, &exp, &mut recorder)
+        let result = closed_loop::run(units, &exp, &mut recorder)
             .with_context(|| format!("sample {index}, {}", controller.name))
             .map(|(end, metrics)| SampleResult {
                 index,

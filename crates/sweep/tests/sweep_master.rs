@@ -15,7 +15,7 @@ use heli_sweep::master::Master;
 use heli_sweep::output::{read_samples, write_samples};
 use heli_sweep::sampling;
 use heli_sweep::summary::{markdown, summarize};
-use heli_sweep::sweep::{self, SampleResult, SweepConfig};
+use heli_sweep::sweep::{self, SampleResult, SweepConfig, Units};
 
 fn paths() -> FmuPaths {
     FmuPaths::of_source_tree().expect("the FMUs: run `cargo xtask dist` (or `cargo xtask test`)")
@@ -67,7 +67,7 @@ fn same(a: &[SampleResult], b: &[SampleResult]) -> bool {
 
 fn config(workers: usize, samples: u64) -> SweepConfig {
     SweepConfig {
-        fmus: paths(),
+        units: Units::Fmus(paths()),
         first: 0,
         samples,
         spread: 0.2,
@@ -100,6 +100,46 @@ fn results_do_not_depend_on_the_number_of_workers() {
     for r in &one.results {
         assert_eq!(r.parameters, sampling::draw(11, r.index, &nominal, 0.2));
         assert!(r.end.is_stable());
+    }
+}
+
+/// The FMI layer changes no bit: the sweep through the FMUs gives the same results, number for
+/// number, as the same sweep on the models linked into this test and called directly
+/// (`Units::InProcess`, the floor of the benchmarks), over both controllers, the linear plant
+/// and the disturbance case. The nominal parameters read from the plant FMU's archive are the
+/// imported FMU's and the model's own.
+#[test]
+fn the_fmus_and_the_models_in_process_give_the_same_results() {
+    let stop = AtomicBool::new(false);
+    let nominal = Master::new(&paths(), "nominal")
+        .unwrap()
+        .nominal_parameters();
+    assert_eq!(Units::Fmus(paths()).nominal_parameters().unwrap(), nominal);
+    assert_eq!(Units::InProcess.nominal_parameters().unwrap(), nominal);
+    for (case, plant) in [("nominal", "nonlinear"), ("disturbance", "linear")] {
+        let fmus = SweepConfig {
+            case: experiments().case(case).unwrap(),
+            plant: experiments().plant(plant).unwrap(),
+            t_stop: 4.0,
+            ..config(2, 3)
+        };
+        let in_process = SweepConfig {
+            units: Units::InProcess,
+            ..fmus.clone()
+        };
+        let through_fmus = sweep::run(&fmus, &stop, |_| {}).unwrap();
+        let direct = sweep::run(&in_process, &stop, |_| {}).unwrap();
+        assert_eq!(through_fmus.results.len(), 6);
+        assert!(
+            same(&through_fmus.results, &direct.results),
+            "{case} on the {plant} plant"
+        );
+        // Not vacuous: every run completed with metrics, and the samples differ.
+        assert!(direct.results.iter().all(|r| r.metrics.is_some()));
+        assert_ne!(
+            format!("{:?}", direct.results[0].metrics),
+            format!("{:?}", direct.results[2].metrics)
+        );
     }
 }
 
