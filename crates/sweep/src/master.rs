@@ -17,11 +17,35 @@ use heli_models::params::UNCERTAIN;
 use crate::fmus::{self, Fmu, FmuPaths, TypedValues};
 
 /// Value references of every variable the scheme exchanges, read from the model descriptions.
+/// Each list of inputs ends with the ones that are usually constant over a run (the
+/// references, the disturbances): [`Sent`] leaves those out while they keep their value.
 struct References {
     plant_outputs: [u32; 4],
+    /// V_p, V_y, then d_p, d_y.
     plant_inputs: [u32; 4],
+    /// The four measurements, then pitch_ref, yaw_ref.
     controller_inputs: [u32; 6],
     controller_outputs: [u32; 4],
+}
+
+/// The last references and disturbances set in this run (their bits), or None before the
+/// first set. An FMU keeps an input's value until the importer sets it again,
+/// so a set that would repeat them leaves them out: 6 values a step instead of 10 while they
+/// do not change (the disturbance case changes d once).
+#[derive(Debug, Default)]
+struct Sent {
+    reference: Option<[u64; 2]>,
+    disturbance: Option<[u64; 2]>,
+}
+
+/// Is `value` what was `sent` last? Records it as sent if not (the caller then sets it).
+fn already_sent(sent: &mut Option<[u64; 2]>, value: [f64; 2]) -> bool {
+    let bits = value.map(f64::to_bits);
+    if *sent == Some(bits) {
+        return true;
+    }
+    *sent = Some(bits);
+    false
 }
 
 impl References {
@@ -44,6 +68,7 @@ pub struct Master {
     plant: InstanceCS,
     controller: InstanceCS,
     refs: References,
+    sent: Sent,
     nominal: [f64; UNCERTAIN],
     used: bool,
     plant_fmu: Fmu,
@@ -102,6 +127,7 @@ impl Master {
             plant,
             controller,
             refs,
+            sent: Sent::default(),
             nominal,
             used: false,
             plant_fmu,
@@ -134,6 +160,8 @@ impl LoopUnits for Master {
                 .map_err(|e| fmi_error("fmi2Reset of the controller", e))?;
         }
         self.used = true;
+        // Reset or not, the next sets send every input.
+        self.sent = Sent::default();
         let plant = self.plant_fmu.typed(&exp.plant_start_values())?;
         let controller = self.controller_fmu.typed(&exp.controller_start)?;
         initialize(&mut self.plant, &plant, exp.t_stop, "plant")
@@ -152,8 +180,20 @@ impl LoopUnits for Master {
 
     fn set_controller_inputs(&mut self, y: &[f64; 4], r: [f64; 2]) -> Result<()> {
         let values = [y[0], y[1], y[2], y[3], r[0], r[1]];
-        Common::set_real(&mut self.controller, &self.refs.controller_inputs, &values)
-            .map_err(|e| fmi_error("controller fmi2SetReal", e))?;
+        let n = if already_sent(&mut self.sent.reference, r) {
+            4
+        } else {
+            6
+        };
+        Common::set_real(
+            &mut self.controller,
+            &self.refs.controller_inputs[..n],
+            &values[..n],
+        )
+        .map_err(|e| {
+            self.sent.reference = None;
+            fmi_error("controller fmi2SetReal", e)
+        })?;
         Ok(())
     }
 
@@ -169,12 +209,18 @@ impl LoopUnits for Master {
     }
 
     fn set_plant_inputs(&mut self, v: [f64; 2], d: [f64; 2]) -> Result<()> {
-        Common::set_real(
-            &mut self.plant,
-            &self.refs.plant_inputs,
-            &[v[0], v[1], d[0], d[1]],
-        )
-        .map_err(|e| fmi_error("plant fmi2SetReal", e))?;
+        let values = [v[0], v[1], d[0], d[1]];
+        let n = if already_sent(&mut self.sent.disturbance, d) {
+            2
+        } else {
+            4
+        };
+        Common::set_real(&mut self.plant, &self.refs.plant_inputs[..n], &values[..n]).map_err(
+            |e| {
+                self.sent.disturbance = None;
+                fmi_error("plant fmi2SetReal", e)
+            },
+        )?;
         Ok(())
     }
 
