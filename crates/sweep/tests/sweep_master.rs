@@ -143,6 +143,52 @@ fn the_fmus_and_the_models_in_process_give_the_same_results() {
     }
 }
 
+/// `heli_sweep sweep --in-process` writes the samples.csv of the FMU sweep byte for byte, and the
+/// same summary.md but for the line with the wall time; `--in-process` with `--results` is
+/// refused.
+#[test]
+fn the_in_process_command_writes_the_files_of_the_fmu_sweep() {
+    let dist = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../dist");
+    let sweep = |extra: &[&str]| {
+        let out = tempfile::tempdir().unwrap();
+        let status = Command::new(env!("CARGO_BIN_EXE_heli_sweep"))
+            .arg("--dist")
+            .arg(&dist)
+            .args(["sweep", "--samples", "3", "--seed", "5", "--t-stop", "1"])
+            .args(["--controllers", "pi_sfb_pio,claims", "--out"])
+            .arg(out.path())
+            .args(extra)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .unwrap();
+        assert!(status.success(), "heli_sweep sweep {extra:?}: {status}");
+        let read = |name: &str| std::fs::read_to_string(out.path().join(name)).unwrap();
+        let summary: Vec<String> = read("summary.md")
+            .lines()
+            .filter(|l| !l.contains("wall time"))
+            .map(str::to_owned)
+            .collect();
+        (read("samples.csv"), summary)
+    };
+    let (fmu_rows, fmu_summary) = sweep(&[]);
+    let (rows, summary) = sweep(&["--in-process"]);
+    assert_eq!(fmu_rows.lines().count(), 7);
+    assert_eq!(rows, fmu_rows);
+    assert_eq!(summary, fmu_summary);
+    let refused = Command::new(env!("CARGO_BIN_EXE_heli_sweep"))
+        .args(["sweep", "--in-process", "--results", "rows.csv"])
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap();
+    assert!(!refused.status.success());
+    assert!(
+        String::from_utf8_lossy(&refused.stderr).contains("cannot be used with"),
+        "{}",
+        String::from_utf8_lossy(&refused.stderr)
+    );
+}
+
 /// Shards (`--first`) run exactly the samples of the full sweep: their rows, concatenated in
 /// sample order, are the full sweep's samples.csv byte for byte. The rows read back (as a
 /// cluster run gathers them) give the same file and the same summary, and rows missing, twice,
