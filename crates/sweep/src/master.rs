@@ -5,6 +5,8 @@
 //! The instances are made once and reused: every run after the first starts with fmi2Reset
 //! (instantiation unzips nothing, but it allocates and validates; reset only re-initializes).
 //! An importer's instances are not `Send`: each worker thread owns its own [`Master`].
+//! Within a run, the inputs that keep their value (the references, the disturbances) are set
+//! only when they change (`Sent`).
 
 use anyhow::{Context, Result, anyhow};
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
@@ -28,10 +30,23 @@ struct References {
     controller_outputs: [u32; 4],
 }
 
+impl References {
+    fn read(plant: &Fmu, controller: &Fmu) -> Result<References> {
+        let [p, y, pr, yr] = MEASUREMENTS;
+        let [pitch_ref, yaw_ref] = REFERENCES;
+        Ok(References {
+            plant_outputs: plant.vrs(MEASUREMENTS)?,
+            plant_inputs: plant.vrs(PLANT_INPUTS)?,
+            controller_inputs: controller.vrs([p, y, pr, yr, pitch_ref, yaw_ref])?,
+            controller_outputs: controller.vrs(CONTROLLER_OUTPUTS)?,
+        })
+    }
+}
+
 /// The last references and disturbances set in this run (their bits), or None before the
-/// first set. An FMU keeps an input's value until the importer sets it again,
-/// so a set that would repeat them leaves them out: 6 values a step instead of 10 while they
-/// do not change (the disturbance case changes d once).
+/// first set. An FMU keeps an input's value until the importer sets it again, so a set that
+/// would repeat them leaves them out: 6 values a step instead of 10 while they do not change
+/// (the disturbance case changes d once).
 #[derive(Debug, Default)]
 struct Sent {
     reference: Option<[u64; 2]>,
@@ -46,19 +61,6 @@ fn already_sent(sent: &mut Option<[u64; 2]>, value: [f64; 2]) -> bool {
     }
     *sent = Some(bits);
     false
-}
-
-impl References {
-    fn read(plant: &Fmu, controller: &Fmu) -> Result<References> {
-        let [p, y, pr, yr] = MEASUREMENTS;
-        let [pitch_ref, yaw_ref] = REFERENCES;
-        Ok(References {
-            plant_outputs: plant.vrs(MEASUREMENTS)?,
-            plant_inputs: plant.vrs(PLANT_INPUTS)?,
-            controller_inputs: controller.vrs([p, y, pr, yr, pitch_ref, yaw_ref])?,
-            controller_outputs: controller.vrs(CONTROLLER_OUTPUTS)?,
-        })
-    }
 }
 
 /// A plant instance and a controller instance.
