@@ -1,6 +1,7 @@
 //! What every `fmi2Get*` and `fmi2Set*` checks per value, decided once when an instance is
-//! created instead of on every value: for each value reference the variable's kind, storage index, the calling states in
-//! which it may be set and, for a Real, the interval of acceptable values.
+//! created instead of on every value: for each value reference the variable's kind, storage
+//! index, the calling states in which it may be set and, for a Real, the interval of acceptable
+//! values.
 //!
 //! The table is only a shortcut. The rules themselves are [`settable_in`] (which states allow
 //! a set) and `check_real` / `check_integer` in `instance.rs` (which values are acceptable): the

@@ -46,7 +46,8 @@ impl References {
 /// The last references and disturbances set in this run (their bits), or None before the
 /// first set. An FMU keeps an input's value until the importer sets it again, so a set that
 /// would repeat them leaves them out: 6 values a step instead of 10 while they do not change
-/// (the disturbance case changes d once).
+/// (the disturbance case changes d once). A failed set ends the run, and every run starts
+/// with a fresh `Sent` (`initialize`), so a value recorded but refused is never relied on.
 #[derive(Debug, Default)]
 struct Sent {
     reference: Option<[u64; 2]>,
@@ -192,10 +193,7 @@ impl LoopUnits for Master {
             &self.refs.controller_inputs[..n],
             &values[..n],
         )
-        .map_err(|e| {
-            self.sent.reference = None;
-            fmi_error("controller fmi2SetReal", e)
-        })?;
+        .map_err(|e| fmi_error("controller fmi2SetReal", e))?;
         Ok(())
     }
 
@@ -217,12 +215,8 @@ impl LoopUnits for Master {
         } else {
             4
         };
-        Common::set_real(&mut self.plant, &self.refs.plant_inputs[..n], &values[..n]).map_err(
-            |e| {
-                self.sent.disturbance = None;
-                fmi_error("plant fmi2SetReal", e)
-            },
-        )?;
+        Common::set_real(&mut self.plant, &self.refs.plant_inputs[..n], &values[..n])
+            .map_err(|e| fmi_error("plant fmi2SetReal", e))?;
         Ok(())
     }
 
